@@ -1,0 +1,63 @@
+//! Panda kinematics and dynamics on one core. Targets (issue 2): FK + TCP Jacobian ≤ 150 ns,
+//! RNEA ≤ 400 ns, CRBA ≤ 400 ns. `baseline/sin_cos_7` (seven sin_cos calls, the floor of any
+//! FK) is measured in the same run so figures can be read as ratios.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use graspcue_model::panda::{
+    crba, fk, frame_jacobian, ik, rnea, Data, FrameId, IkOptions, JointVector, Model,
+};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let q = JointVector::from_column_slice(&[0.1, -0.6, 0.2, -2.1, 0.15, 1.7, 0.6]);
+    let qd = JointVector::from_column_slice(&[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.6]);
+    let qdd = JointVector::from_column_slice(&[1.0, -0.5, 0.2, 0.7, -1.2, 0.3, 2.0]);
+
+    c.bench_function("baseline/sin_cos_7", |b| {
+        b.iter(|| {
+            let q = black_box(&q);
+            let mut acc = 0.0;
+            for i in 0..7 {
+                let (s, c) = q[i].sin_cos();
+                acc += s * c;
+            }
+            acc
+        })
+    });
+    c.bench_function("fk/all_frames", |b| {
+        b.iter(|| {
+            fk(&model, &mut data, black_box(&q));
+            data.world_from_frame[9].translation.x
+        })
+    });
+    c.bench_function("fk+jacobian/tcp", |b| {
+        b.iter(|| {
+            fk(&model, &mut data, black_box(&q));
+            frame_jacobian(&data, FrameId::Tcp)
+        })
+    });
+    c.bench_function("dynamics/rnea", |b| {
+        b.iter(|| rnea(&model, &mut data, black_box(&q), black_box(&qd), black_box(&qdd)))
+    });
+    c.bench_function("dynamics/crba", |b| b.iter(|| crba(&model, &mut data, black_box(&q))));
+
+    fk(&model, &mut data, &q);
+    let start = data.world_from(FrameId::Tcp).to_isometry();
+    let target = Isometry3::from_parts(
+        Translation3::new(0.005, -0.004, 0.003),
+        UnitQuaternion::from_euler_angles(0.01, -0.02, 0.015),
+    ) * start;
+    let options = IkOptions {
+        restarts: 0,
+        ..IkOptions::default()
+    };
+    c.bench_function("ik/warm_start_5mm", |b| {
+        b.iter(|| ik(&model, &mut data, black_box(&target), black_box(&q), &options))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,71 @@
+//! The spatial index: a k-d tree (kiddo) over cloud points, built once per cloud and reused by
+//! the metric, the pair search and the collision checks.
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use nalgebra::Point3;
+
+/// A k-d tree over a point set. Queries return indices into the slice it was built from.
+pub struct PointIndex {
+    tree: Option<ImmutableKdTree<f64, 3>>,
+    len: usize,
+}
+
+impl PointIndex {
+    /// Builds the tree. Points must be finite (callers validate the cloud first); an empty or
+    /// unbuildable set gives an index that answers every query with nothing.
+    pub fn new(points: &[Point3<f64>]) -> Self {
+        let finite = points
+            .iter()
+            .all(|p| p.coords.iter().all(|v| v.is_finite()));
+        if points.is_empty() || !finite || points.len() >= u32::MAX as usize {
+            return PointIndex {
+                tree: None,
+                len: points.len(),
+            };
+        }
+        let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let tree = ImmutableKdTree::new_from_slice(&entries).ok();
+        PointIndex {
+            tree,
+            len: points.len(),
+        }
+    }
+
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Indices of the points within `radius` (inclusive) of `center`, appended to `out` in
+    /// ascending index order (`out` is cleared first).
+    pub fn within(&self, center: &Point3<f64>, radius: f64, out: &mut Vec<usize>) {
+        out.clear();
+        self.within_unsorted(center, radius, out);
+        out.sort_unstable();
+    }
+
+    /// As [`PointIndex::within`] but in the tree's order (deterministic for a given tree, but
+    /// not sorted); for callers that only count or test membership.
+    pub fn within_unsorted(&self, center: &Point3<f64>, radius: f64, out: &mut Vec<usize>) {
+        out.clear();
+        let Some(tree) = &self.tree else {
+            return;
+        };
+        if !(radius.is_finite() && radius >= 0.0)
+            || !center.coords.iter().all(|v| v.is_finite())
+        {
+            return;
+        }
+        let q = [center.x, center.y, center.z];
+        let found = tree
+            .query(&q)
+            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .unsorted()
+            .execute();
+        out.extend(found.iter().map(|r| r.item as usize));
+    }
+}

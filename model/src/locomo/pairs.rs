@@ -1,0 +1,159 @@
+//! Contact pairs: the feature frame, the force-closure test and the pair search
+//! (`reference/locomo.md`, "Grasp hypotheses").
+
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+
+use super::cloud::PointCloud;
+use super::index::PointIndex;
+
+/// The feature frame of an ordered contact pair: origin at the midpoint, `X` along p1 → p2 (the
+/// closing axis), `Z = X × n1`, falling back to `X × e_z`, then `X × e_y`, when `n1` is
+/// (nearly) parallel to `X`; `Y = Z × X`. Returns `None` for coincident points.
+///
+/// "Nearly parallel" is `|X·n1| > 1 - 1e-9`, the reference code's threshold.
+pub fn feature_frame(
+    p1: &Point3<f64>,
+    n1: &Vector3<f64>,
+    p2: &Point3<f64>,
+) -> Option<(Point3<f64>, Rotation3<f64>)> {
+    let d = p2 - p1;
+    let len = d.norm();
+    if !(len > 1e-12) {
+        return None;
+    }
+    let x = d / len;
+    let eps_dot = 1.0 - 1e-9;
+    let mut z = if x.dot(n1).abs() > eps_dot {
+        if x.dot(&Vector3::z()).abs() < eps_dot {
+            x.cross(&Vector3::z())
+        } else {
+            x.cross(&Vector3::y())
+        }
+    } else {
+        x.cross(n1)
+    };
+    let zn = z.norm();
+    if !(zn > 1e-15) {
+        return None;
+    }
+    z /= zn;
+    let y = z.cross(&x);
+    let m = Matrix3::from_columns(&[x, y, z]);
+    Some((
+        Point3::from((p1.coords + p2.coords) * 0.5),
+        Rotation3::from_matrix_unchecked(m),
+    ))
+}
+
+/// Force closure of a two-finger grasp with friction cone half-angle `atan(mu)`: for each
+/// contact, the angle between the direction the finger pushes (toward the other contact) and
+/// the inward normal (`-n`, normals point out of the surface) is at most the cone angle:
+/// `(p2-p1)^·(-n1) >= cos` and `(p1-p2)^·(-n2) >= cos` (the reference code's test, written
+/// with outward normals: the normal points away from the midpoint).
+pub fn force_closure(
+    p1: &Point3<f64>,
+    n1: &Vector3<f64>,
+    p2: &Point3<f64>,
+    n2: &Vector3<f64>,
+    cos_cone: f64,
+) -> bool {
+    let d = p2 - p1;
+    let len = d.norm();
+    if !(len > 1e-12) {
+        return false;
+    }
+    let x = d / len;
+    -x.dot(n1) >= cos_cone && x.dot(n2) >= cos_cone
+}
+
+/// Cosine of the friction cone half-angle for friction coefficient `mu` (mu = 1 → 45°).
+pub fn cone_cos(mu: f64) -> f64 {
+    mu.max(0.0).atan().cos()
+}
+
+fn pair_ok(
+    cloud: &PointCloud,
+    i: usize,
+    j: usize,
+    min_opening: f64,
+    max_opening: f64,
+    cos_cone: f64,
+) -> bool {
+    if i == j {
+        return false;
+    }
+    let d = (cloud.points[j] - cloud.points[i]).norm();
+    d >= min_opening
+        && d <= max_opening
+        && force_closure(
+            &cloud.points[i],
+            &cloud.normals[i],
+            &cloud.points[j],
+            &cloud.normals[j],
+            cos_cone,
+        )
+}
+
+/// All ordered pairs `(i, j)` of `candidates` (indices into `cloud`) with
+/// `min_opening ≤ |p_i - p_j| ≤ max_opening` that pass [`force_closure`], found with the k-d
+/// tree (`index` over all of `cloud.points`). Sorted ascending by `(i, j)`.
+pub fn contact_pairs(
+    cloud: &PointCloud,
+    index: &PointIndex,
+    candidates: &[usize],
+    min_opening: f64,
+    max_opening: f64,
+    cos_cone: f64,
+) -> Vec<(usize, usize)> {
+    let n = cloud.len();
+    let mut is_candidate = vec![false; n];
+    for &c in candidates {
+        if c < n {
+            is_candidate[c] = true;
+        }
+    }
+    let mut sorted: Vec<usize> = candidates.iter().copied().filter(|&c| c < n).collect();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut out = Vec::new();
+    let mut nbrs = Vec::new();
+    for &i in &sorted {
+        // Query a hair wider than the opening and filter exactly, so the result equals the
+        // brute-force set even at the boundary.
+        index.within(
+            &cloud.points[i],
+            max_opening * (1.0 + 1e-9) + 1e-12,
+            &mut nbrs,
+        );
+        for &j in &nbrs {
+            if is_candidate[j] && pair_ok(cloud, i, j, min_opening, max_opening, cos_cone) {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// The reference code's O(N²) search over every ordered pair of `candidates`; the same set as
+/// [`contact_pairs`], for tests and the benchmark baseline. Sorted ascending by `(i, j)`.
+pub fn contact_pairs_brute_force(
+    cloud: &PointCloud,
+    candidates: &[usize],
+    min_opening: f64,
+    max_opening: f64,
+    cos_cone: f64,
+) -> Vec<(usize, usize)> {
+    let n = cloud.len();
+    let mut sorted: Vec<usize> = candidates.iter().copied().filter(|&c| c < n).collect();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut out = Vec::new();
+    for &i in &sorted {
+        for &j in &sorted {
+            if pair_ok(cloud, i, j, min_opening, max_opening, cos_cone) {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}

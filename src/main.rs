@@ -1,0 +1,170 @@
+//! The `graspcue` command line: argument parsing, dispatch and exit codes only.
+//!
+//! Exit codes: 0 ok, 1 error, 2 usage (bad arguments or input values), 3 checks failed.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use graspcue_log::robot_state::RobotState;
+use graspcue_model::panda::{JointVector, Model, NQ};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "graspcue", version, about = "Haptic-guided shared-control grasping: simulate, record, replay, analyze")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the Panda's kinematic and dynamic state at a joint configuration.
+    Robot {
+        /// Joint angles q1..q7, rad, comma-separated.
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Joint velocities, rad/s (default zeros).
+        #[arg(long, allow_hyphen_values = true)]
+        qd: Option<String>,
+        /// Joint accelerations, rad/s² (default zeros).
+        #[arg(long, allow_hyphen_values = true)]
+        qdd: Option<String>,
+        /// Print JSON (stable field names, see README).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the Panda + Franka Hand URDF generated from the model.
+    Urdf {
+        /// Output file (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Only check that the file equals the generated text (exit 3 if not).
+        #[arg(long)]
+        check: bool,
+    },
+    /// The main job: record a small study, verify it, analyze it, write the report and a Rerun file.
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "demo-out")]
+        out: PathBuf,
+    },
+}
+
+/// A usage error: bad argument values (exit code 2).
+#[derive(Debug)]
+struct UsageError(String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// Checks that ran and failed (exit code 3).
+#[derive(Debug)]
+struct ChecksFailed(String);
+
+impl std::fmt::Display for ChecksFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ChecksFailed {}
+
+fn parse_joints(flag: &str, text: &str) -> Result<JointVector, UsageError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != NQ {
+        return Err(UsageError(format!(
+            "--{flag}: expected {NQ} comma-separated numbers, got {}",
+            parts.len()
+        )));
+    }
+    let mut v = JointVector::zeros();
+    for (i, p) in parts.iter().enumerate() {
+        let x: f64 = p.parse().map_err(|_| {
+            UsageError(format!("--{flag}: value {} ({p:?}) is not a number", i + 1))
+        })?;
+        if !x.is_finite() {
+            return Err(UsageError(format!("--{flag}: value {} ({p}) is not finite", i + 1)));
+        }
+        v[i] = x;
+    }
+    Ok(v)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Robot { q, qd, qdd, json } => {
+            let q = parse_joints("q", &q)?;
+            let qd = qd.map(|s| parse_joints("qd", &s)).transpose()?.unwrap_or_default();
+            let qdd = qdd.map(|s| parse_joints("qdd", &s)).transpose()?.unwrap_or_default();
+            let state = RobotState::compute(&Model::panda_with_hand(), &q, &qd, &qdd);
+            if json {
+                println!("{}", state.to_json());
+            } else {
+                print!("{}", state.to_text());
+            }
+            Ok(())
+        }
+        Command::Urdf { out, check } => {
+            let text = graspcue_log::urdf::panda_urdf(&Model::panda_with_hand());
+            match (out, check) {
+                (Some(path), true) => {
+                    let existing = std::fs::read_to_string(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    if existing != text {
+                        return Err(ChecksFailed(format!(
+                            "{} differs from the generated URDF; run `graspcue urdf --out {}`",
+                            path.display(),
+                            path.display()
+                        ))
+                        .into());
+                    }
+                    println!("{} is up to date", path.display());
+                    Ok(())
+                }
+                (None, true) => Err(UsageError("--check needs --out PATH".into()).into()),
+                (Some(path), false) => std::fs::write(&path, text)
+                    .with_context(|| format!("writing {}", path.display())),
+                (None, false) => {
+                    print!("{text}");
+                    Ok(())
+                }
+            }
+        }
+        Command::Demo { out } => {
+            println!(
+                "graspcue demo: the study recorder, verifier, analysis and Rerun export are coming \
+                 in later issues; nothing was written to {}.",
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<UsageError>().is_some() {
+                ExitCode::from(2)
+            } else if e.downcast_ref::<ChecksFailed>().is_some() {
+                ExitCode::from(3)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

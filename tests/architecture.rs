@@ -1,0 +1,98 @@
+//! The dependency rule of ARCHITECTURE.md, enforced on `cargo metadata`:
+//! `model <- log <- record | replay | analyze <- graspcue`, replay never depends on record,
+//! and `model` pulls in no I/O, format or UI crates.
+
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+use std::process::Command;
+
+fn metadata() -> Value {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--offline"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo metadata runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
+}
+
+/// Normal (non-dev, non-build) dependencies of every package in the dependency graph.
+fn graph(meta: &Value) -> BTreeMap<String, BTreeSet<String>> {
+    let names: BTreeMap<&str, &str> = meta["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["id"].as_str().unwrap(), p["name"].as_str().unwrap()))
+        .collect();
+    let mut g = BTreeMap::new();
+    for node in meta["resolve"]["nodes"].as_array().unwrap() {
+        let name = names[node["id"].as_str().unwrap()].to_string();
+        let deps: BTreeSet<String> = node["deps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|d| {
+                d["dep_kinds"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|k| k["kind"].is_null())
+            })
+            .map(|d| names[d["pkg"].as_str().unwrap()].to_string())
+            .collect();
+        g.entry(name).or_insert_with(BTreeSet::new).extend(deps);
+    }
+    g
+}
+
+fn closure(g: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut stack = vec![root.to_string()];
+    while let Some(n) = stack.pop() {
+        for d in g.get(&n).into_iter().flatten() {
+            if seen.insert(d.clone()) {
+                stack.push(d.clone());
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn workspace_dependencies_point_one_way() {
+    let g = graph(&metadata());
+    let ours = |deps: &BTreeSet<String>| -> BTreeSet<String> {
+        deps.iter().filter(|d| d.starts_with("graspcue")).cloned().collect()
+    };
+    let allowed: BTreeMap<&str, &[&str]> = BTreeMap::from([
+        ("graspcue-model", &[][..]),
+        ("graspcue-log", &["graspcue-model"][..]),
+        ("graspcue-record", &["graspcue-model", "graspcue-log"][..]),
+        ("graspcue-replay", &["graspcue-model", "graspcue-log"][..]),
+        ("graspcue-analyze", &["graspcue-model", "graspcue-log"][..]),
+        (
+            "graspcue",
+            &["graspcue-model", "graspcue-log", "graspcue-record", "graspcue-replay", "graspcue-analyze"][..],
+        ),
+    ]);
+    for (krate, ok) in &allowed {
+        let deps = ours(g.get(*krate).unwrap_or_else(|| panic!("{krate} is in the workspace")));
+        let ok: BTreeSet<String> = ok.iter().map(|s| s.to_string()).collect();
+        let bad: Vec<_> = deps.difference(&ok).collect();
+        assert!(bad.is_empty(), "{krate} depends on {bad:?}, against the rule");
+    }
+    assert!(!closure(&g, "graspcue-replay").contains("graspcue-record"));
+}
+
+#[test]
+fn model_pulls_in_no_io_crates() {
+    let g = graph(&metadata());
+    let all = closure(&g, "graspcue-model");
+    let forbidden = [
+        "mcap", "serde", "serde_json", "toml", "clap", "polars", "rerun", "re_sdk", "plotters",
+        "zstd", "lz4",
+    ];
+    let found: Vec<_> = forbidden.iter().filter(|f| all.contains(**f)).collect();
+    assert!(found.is_empty(), "graspcue-model pulls in {found:?}");
+}
