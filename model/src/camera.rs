@@ -100,7 +100,9 @@ fn check(camera: &DepthCamera) -> Result<(), CameraError> {
     let k = &camera.intrinsics;
     let pos = |v: f64| v.is_finite() && v > 0.0;
     if !(pos(k.fx) && pos(k.fy) && k.cx.is_finite() && k.cy.is_finite()) {
-        return Err(CameraError::InvalidCamera("fx, fy must be > 0 and cx, cy finite"));
+        return Err(CameraError::InvalidCamera(
+            "fx, fy must be > 0 and cx, cy finite",
+        ));
     }
     if k.width == 0 || k.height == 0 {
         return Err(CameraError::InvalidCamera("image must be at least 1 × 1"));
@@ -110,7 +112,9 @@ fn check(camera: &DepthCamera) -> Result<(), CameraError> {
         && camera.max_depth_m.is_finite()
         && camera.max_depth_m > camera.min_depth_m)
     {
-        return Err(CameraError::InvalidCamera("need 0 <= min_depth < max_depth, finite"));
+        return Err(CameraError::InvalidCamera(
+            "need 0 <= min_depth < max_depth, finite",
+        ));
     }
     if !(camera.noise_sigma_m.is_finite() && camera.noise_sigma_m >= 0.0) {
         return Err(CameraError::InvalidCamera("noise_sigma_m must be >= 0"));
@@ -142,7 +146,9 @@ fn standard_normal<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
 /// The pixel coordinates `(u, v)` of a world point, or `None` when it is behind the camera
 /// (`z_c ≤ 0`). The result may lie outside the image.
 pub fn project(camera: &DepthCamera, world_point: &Point3<f64>) -> Option<(f64, f64)> {
-    let p = camera.world_from_camera.inverse_transform_point(world_point);
+    let p = camera
+        .world_from_camera
+        .inverse_transform_point(world_point);
     if !(p.z > 0.0) {
         return None;
     }
@@ -161,9 +167,8 @@ pub fn look_at(
     let z = (target - eye).try_normalize(1e-12)?;
     let x = z.cross(up).try_normalize(1e-9)?; // right = forward × up
     let y = z.cross(&x); // down
-    let rot = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[
-        x, y, z,
-    ]));
+    let rot =
+        nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
     Some(Isometry3::from_parts(
         nalgebra::Translation3::from(eye.coords),
         nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
@@ -209,9 +214,9 @@ pub fn capture<R: rand::Rng + ?Sized>(
                 if aabb.cast_local_ray(&ray, limit, true).is_none() {
                     continue;
                 }
-                if let Some(hit) = s
-                    .shape
-                    .cast_ray_and_get_normal(&s.world_from_shape, &ray, limit, true)
+                if let Some(hit) =
+                    s.shape
+                        .cast_ray_and_get_normal(&s.world_from_shape, &ray, limit, true)
                 {
                     let t = hit.time_of_impact;
                     if t > 0.0 && best.as_ref().is_none_or(|b| t < b.0) {

@@ -15,6 +15,7 @@
 //!   rigid-body dynamics (RNEA, CRBA, Coriolis, gravity), friction, link volumes.
 //! - [`locomo`]: LoCoMo grasp generation on point clouds (seed 001 §II.B–C), gripper models.
 
+pub mod camera;
 pub mod locomo;
 pub mod panda;
 pub mod se3;

@@ -161,7 +161,11 @@ pub fn voxel_downsample(cloud: &PointCloud, voxel_m: f64) -> PointCloud {
         count: usize,
     }
     let mut cells: BTreeMap<([i64; 3], Label), Acc> = BTreeMap::new();
-    let n = cloud.points.len().min(cloud.normals.len()).min(cloud.labels.len());
+    let n = cloud
+        .points
+        .len()
+        .min(cloud.normals.len())
+        .min(cloud.labels.len());
     for i in 0..n {
         let p = &cloud.points[i];
         let key = (voxel_key(p, voxel_m), cloud.labels[i]);

@@ -1,9 +1,7 @@
 //! Grasp hypothesis generation and ranking (seed 001 §II.C, eqs. (10)–(11)) and the teleop
 //! pool (SPEC.md "Grasp candidates and costs").
 
-use nalgebra::{
-    Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::cloud::{voxel_representatives, PointCloud};
 use super::gripper::{GripperBox, ParallelGripper};
@@ -95,8 +93,20 @@ impl EnvBox {
         let (x0, x1) = (b.center.x - h.x, b.center.x + h.x);
         let (z0, z1) = (b.center.z - h.z, b.center.z + h.z);
         // Nearest and farthest points of the (x, z) rectangle from the closing axis.
-        let nx = if x0 > 0.0 { x0 } else if x1 < 0.0 { x1 } else { 0.0 };
-        let nz = if z0 > 0.0 { z0 } else if z1 < 0.0 { z1 } else { 0.0 };
+        let nx = if x0 > 0.0 {
+            x0
+        } else if x1 < 0.0 {
+            x1
+        } else {
+            0.0
+        };
+        let nz = if z0 > 0.0 {
+            z0
+        } else if z1 < 0.0 {
+            z1
+        } else {
+            0.0
+        };
         let fx = x0.abs().max(x1.abs());
         let fz = z0.abs().max(z1.abs());
         EnvBox {
@@ -136,7 +146,11 @@ impl Context<'_> {
     /// Bit k set = rotation k is free of cloud points and above the table.
     fn free_rotations(&self, mid: &Point3<f64>, f: &Rotation3<f64>, nbrs: &[usize]) -> u64 {
         let n_rot = self.cs.len();
-        let all: u64 = if n_rot >= 64 { u64::MAX } else { (1u64 << n_rot) - 1 };
+        let all: u64 = if n_rot >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << n_rot) - 1
+        };
         let mut blocked: u64 = 0;
         // Table: the lowest corner of every box must stay above the plane.
         if let Some(zmin) = self.table_min_z {
@@ -188,9 +202,10 @@ impl Context<'_> {
                 }
                 let z = bb * c + cc * s;
                 let x = cc * c - bb * s;
-                let hit = self.boxes.iter().zip(relevant).any(|(b, rel)| {
-                    rel && (x - b.cx).abs() <= b.hx && (z - b.cz).abs() <= b.hz
-                });
+                let hit =
+                    self.boxes.iter().zip(relevant).any(|(b, rel)| {
+                        rel && (x - b.cx).abs() <= b.hx && (z - b.cz).abs() <= b.hz
+                    });
                 if hit {
                     blocked |= 1 << k;
                 }
@@ -205,7 +220,9 @@ impl Context<'_> {
 
 fn score_of(c: [f64; 2], params: &LocomoParams) -> f64 {
     // seed 001 eq. (11): R = k · Π C_i^{w_i}
-    params.score_scale * c[0].max(0.0).powf(params.weights[0]) * c[1].max(0.0).powf(params.weights[1])
+    params.score_scale
+        * c[0].max(0.0).powf(params.weights[0])
+        * c[1].max(0.0).powf(params.weights[1])
 }
 
 /// Runs LoCoMo on the cloud and returns every collision-free hypothesis, sorted by score
@@ -261,7 +278,11 @@ fn hypotheses(
         table_min_z: table_z.map(|z| z + params.table_clearance_m),
     };
     let reach = gripper.bounding_radius();
-    let pad_ns = pad_point_capacity(gripper.pad.length_m, gripper.pad.width_m, params.resolution_m);
+    let pad_ns = pad_point_capacity(
+        gripper.pad.length_m,
+        gripper.pad.width_m,
+        params.resolution_m,
+    );
 
     let mut hyps = Vec::new();
     let mut nbrs = Vec::new();
@@ -337,8 +358,8 @@ fn materialize(cloud: &PointCloud, params: &LocomoParams, h: &Hyp) -> Option<Gra
     let r = Context::tcp_rotation(&f, t.cos(), t.sin());
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
     let world_from_grasp = Isometry3::from_parts(Translation3::from(mid.coords), rot);
-    let world_from_pregrasp = world_from_grasp
-        * Isometry3::translation(0.0, 0.0, -params.pregrasp_distance_m);
+    let world_from_pregrasp =
+        world_from_grasp * Isometry3::translation(0.0, 0.0, -params.pregrasp_distance_m);
     let object = match (cloud.labels[i].object_id(), cloud.labels[j].object_id()) {
         (Some(a), Some(b)) if a == b => Some(a),
         _ => None,

@@ -51,7 +51,11 @@ pub fn metric(cloud: &PointCloud, params: &LocomoParams) -> Result<Vec<f64>, Loc
 }
 
 /// [`metric`] with a prebuilt index over `cloud.points` (no validation).
-pub fn metric_with_index(cloud: &PointCloud, index: &PointIndex, params: &LocomoParams) -> Vec<f64> {
+pub fn metric_with_index(
+    cloud: &PointCloud,
+    index: &PointIndex,
+    params: &LocomoParams,
+) -> Vec<f64> {
     let sigma_var = params.sigma_var();
     let mut nbrs = Vec::new();
     cloud

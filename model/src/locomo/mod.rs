@@ -178,7 +178,9 @@ impl LocomoParams {
         }
         if let Some(v) = self.candidate_voxel_m {
             if !pos(v) {
-                return Err(LocomoError::InvalidParameter("candidate_voxel_m must be > 0"));
+                return Err(LocomoError::InvalidParameter(
+                    "candidate_voxel_m must be > 0",
+                ));
             }
         }
         if let ContactMoment::FingerPad { depth_m } = self.contact_moment {

@@ -70,7 +70,11 @@ pub fn dual_quaternion_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
     let im = Vector3::new(er.i, er.j, er.k);
     let s = im.norm();
     let theta = 2.0 * s.atan2(er.w);
-    let omega = if s > 1e-300 { im * (theta / s) } else { Vector3::zeros() };
+    let omega = if s > 1e-300 {
+        im * (theta / s)
+    } else {
+        Vector3::zeros()
+    };
     // V⁻¹ = I − ½W + c·W², c = (1 − θ sinθ / (2(1 − cosθ))) / θ²  (→ 1/12 as θ → 0).
     let w = Matrix3::new(
         0.0, -omega.z, omega.y, omega.z, 0.0, -omega.x, -omega.y, omega.x, 0.0,
