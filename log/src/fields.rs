@@ -56,12 +56,9 @@ impl fmt::Display for FieldValue<'_> {
             FieldValue::F32(x) => f.write_str(&format_float(f64::from(*x))),
             FieldValue::F64(x) => f.write_str(&format_float(*x)),
             FieldValue::Str(s) => write!(f, "{s:?}"),
-            FieldValue::Bytes(b) => write!(
-                f,
-                "bytes(len={},crc32={:08x})",
-                b.len(),
-                crc32fast::hash(b)
-            ),
+            FieldValue::Bytes(b) => {
+                write!(f, "bytes(len={},crc32={:08x})", b.len(), crc32fast::hash(b))
+            }
             FieldValue::Len(n) => write!(f, "{n}"),
         }
     }

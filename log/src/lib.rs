@@ -2,5 +2,54 @@
 //!
 //! - [`urdf`]: the URDF of the Panda + Franka Hand, generated from `graspcue_model::panda::Model`.
 //! - [`robot_state`]: the `graspcue robot` report (stable JSON and text).
+//!
+//! MCAP / ROS 2 layer (profile `ros2`, schemas `ros2msg`, messages `cdr`; sim time is the only
+//! clock):
+//! - [`cdr`]: XCDR1 little-endian encoding with the ROS 2 alignment rules ([`cdr::CdrWriter`],
+//!   [`cdr::CdrReader`], typed [`cdr::CdrError`]).
+//! - [`msgs`]: the message structs (ROS 2 Humble layouts and `graspcue_msgs`), the
+//!   [`msgs::RosMessage`] trait and the [`msgs::Decoded`] sum type.
+//! - [`schema`]: full ros2msg definitions (dependencies after 80 `=` and `MSG: pkg/Type`).
+//! - [`fields`]: the field visitor behind the dump and the cross-language tests.
+//! - [`topics`]: the typed topic table (see there, and below).
+//! - [`mcap_write`]: [`mcap_write::LogWriter`], streaming chunked writer (zstd, lz4, none),
+//!   QoS metadata, run/scenario metadata, attachments, finish on drop.
+//! - [`mcap_read`]: robust reader ([`mcap_read::read_file`]) returning what survived and a
+//!   [`mcap_read::DamageReport`]; [`mcap_read::recover`] rewrites a damaged file.
+//! - [`dump`]: canonical one-line-per-message text dump.
+//! - [`grasp_log`]: writes a complete grasp-candidate log in one call.
+//! - [`error`]: [`LogError`] and [`Result`].
+//!
+//! Topics:
+//!
+//! | topic | type | nominal rate | QoS | meaning |
+//! |---|---|---|---|---|
+//! | `/robot_description` | `std_msgs/msg/String` | once | latched | URDF of the slave Panda + Franka Hand |
+//! | `/tf_static` | `tf2_msgs/msg/TFMessage` | once | latched | fixed frames: world → robot bases, camera, table |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` | every tick | volatile | moving frames: slave (and master) links, hand, grasped object |
+//! | `/slave/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | slave joint positions, velocities, applied torques |
+//! | `/master/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | master joint positions, velocities; `effort` = informative torques, N m |
+//! | `/camera/points` | `sensor_msgs/msg/PointCloud2` | once per view | latched | RGB-D cloud, fields `x y z normal_x normal_y normal_z` (float32) |
+//! | `/grasps/candidates` | `geometry_msgs/msg/PoseArray` | on change | latched | teleop pool poses `r x_g` (same order as the ranking) |
+//! | `/grasps/ranking` | `graspcue_msgs/msg/GraspRanking` | on change | latched | pool with `R`, `R'`, `H`, class, collides, selected; raw count |
+//! | `/scene/markers` | `visualization_msgs/msg/MarkerArray` | on change | latched | table, obstacles, objects as markers |
+//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target |
+//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand (plots, arrows) |
+//! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances of the grasp the hand would make now |
+//! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | every tick | volatile | operator target, phase, hand reference, re-target count |
+//! | `/trial/events` | `graspcue_msgs/msg/TrialEvent` | per event | volatile | start, retarget, grasp, collision, ik_failure, timeout, success, end |
+//! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | every tick | volatile | one scalar series per topic (e.g. `/series/cost_h`) for plots |
+pub mod cdr;
+pub mod dump;
+pub mod error;
+pub mod fields;
+pub mod grasp_log;
+pub mod mcap_read;
+pub mod mcap_write;
+pub mod msgs;
 pub mod robot_state;
+pub mod schema;
+pub mod topics;
 pub mod urdf;
+
+pub use error::{LogError, Result};

@@ -1,0 +1,590 @@
+//! The MCAP writer of graspcue logs (profile `ros2`, schemas `ros2msg`, messages `cdr`).
+//!
+//! [`LogWriter`] wraps the `mcap` crate's writer:
+//! - chunked, compressed (zstd by default; lz4 or none), chunk size configurable; chunks are
+//!   compressed as they fill and streamed straight into a `BufWriter<File>`, so memory stays
+//!   bounded by the chunk index of the current chunk and the compressor's window, whatever the
+//!   number of messages ([`LogWriter::bytes_written`] shows the file growing);
+//! - message indexes after each chunk, and on finish the summary section (schemas, channels,
+//!   chunk / attachment / metadata indexes, statistics, summary offsets), all CRCs computed;
+//! - every channel carries the `offered_qos_profiles` metadata rosbag2 writes (transient-local
+//!   for latched topics, see [`crate::topics`]);
+//! - log time and publish time are the **sim time** given by the caller, never the wall clock;
+//! - dropping an unfinished writer finishes the file (best effort), so a recorder that unwinds
+//!   (Ctrl-C handled by the caller, an error, a panic) leaves a valid file; a recorder that dies
+//!   outright leaves every chunk completed so far readable by [`crate::mcap_read`]. Call
+//!   [`LogWriter::flush`] to close the current chunk at checkpoints.
+//!
+//! zstd runs single-threaded, so files are byte-identical from run to run.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use mcap::records::{MessageHeader, Metadata};
+
+use crate::error::{LogError, Result};
+use crate::msgs::RosMessage;
+use crate::topics::{offered_qos_profiles, Durability, Topic};
+
+/// MCAP profile of graspcue logs.
+pub const PROFILE: &str = "ros2";
+/// Schema encoding of every schema.
+pub const SCHEMA_ENCODING: &str = "ros2msg";
+/// Message encoding of every channel.
+pub const MESSAGE_ENCODING: &str = "cdr";
+/// Channel metadata key of the QoS profiles.
+pub const QOS_METADATA_KEY: &str = "offered_qos_profiles";
+/// Name of the run metadata record (seed, policy, tool version, ...).
+pub const METADATA_RUN: &str = "graspcue";
+/// Name of the scenario metadata record (`name`, `text`).
+pub const METADATA_SCENARIO: &str = "scenario";
+/// Media type of an attached scenario file.
+pub const SCENARIO_MEDIA_TYPE: &str = "application/toml";
+/// Capacity of the `BufWriter` in front of the file.
+pub const FILE_BUFFER_BYTES: usize = 256 * 1024;
+
+/// Chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// No compression.
+    None,
+    /// LZ4 frames.
+    Lz4,
+    /// Zstandard (default).
+    #[default]
+    Zstd,
+}
+
+impl Compression {
+    /// The MCAP name (`""`, `lz4`, `zstd`).
+    pub fn mcap_name(self) -> &'static str {
+        match self {
+            Compression::None => "",
+            Compression::Lz4 => "lz4",
+            Compression::Zstd => "zstd",
+        }
+    }
+}
+
+/// Options of [`LogWriter`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WriterOptions {
+    /// Chunk compression.
+    pub compression: Compression,
+    /// Target uncompressed chunk size, bytes (a chunk is closed once it exceeds this).
+    pub chunk_size: u64,
+    /// The header's `library` field.
+    pub library: String,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        WriterOptions {
+            compression: Compression::Zstd,
+            chunk_size: 1024 * 1024,
+            library: format!(
+                "graspcue-log {}; {}",
+                env!("CARGO_PKG_VERSION"),
+                mcap::LIBRARY_IDENTIFIER
+            ),
+        }
+    }
+}
+
+impl WriterOptions {
+    /// Default options with another compression.
+    pub fn with_compression(compression: Compression) -> Self {
+        WriterOptions {
+            compression,
+            ..Self::default()
+        }
+    }
+}
+
+/// Run metadata, written as the metadata record `graspcue`.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RunMetadata {
+    /// RNG seed of the run.
+    pub seed: u64,
+    /// Policy id (`P1` ... `P9`), empty when not a trial.
+    pub policy: String,
+    /// Version of the tool that wrote the file.
+    pub tool_version: String,
+    /// Further entries (task, repetition, command, ...).
+    pub extra: BTreeMap<String, String>,
+}
+
+impl RunMetadata {
+    /// The key/value map of the record: `seed`, `policy`, `tool_version`, then `extra`.
+    pub fn to_map(&self) -> BTreeMap<String, String> {
+        let mut m = self.extra.clone();
+        m.insert("seed".into(), self.seed.to_string());
+        m.insert("policy".into(), self.policy.clone());
+        m.insert("tool_version".into(), self.tool_version.clone());
+        m
+    }
+}
+
+/// What a finished file holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WriteSummary {
+    /// The file.
+    pub path: PathBuf,
+    /// Messages written.
+    pub message_count: u64,
+    /// Chunks written.
+    pub chunk_count: u32,
+    /// Channels.
+    pub channel_count: u32,
+    /// Schemas.
+    pub schema_count: u16,
+    /// Attachments.
+    pub attachment_count: u32,
+    /// Metadata records.
+    pub metadata_count: u32,
+    /// Size of the file, bytes.
+    pub file_bytes: u64,
+}
+
+/// `BufWriter<File>` that counts the bytes handed to it (the file's length once flushed).
+struct CountingFile {
+    inner: BufWriter<File>,
+    pos: u64,
+    len: Arc<AtomicU64>,
+}
+
+impl Write for CountingFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.pos += n as u64;
+        self.len.fetch_max(self.pos, Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl Seek for CountingFile {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.inner.seek(to)?;
+        Ok(self.pos)
+    }
+    fn stream_position(&mut self) -> std::io::Result<u64> {
+        Ok(self.pos)
+    }
+}
+
+/// A raw channel description (for copying channels of another file, e.g. in recovery).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawChannel {
+    /// Topic.
+    pub topic: String,
+    /// Schema name (`pkg/msg/Type`), empty for no schema.
+    pub schema_name: String,
+    /// Schema encoding (`ros2msg`).
+    pub schema_encoding: String,
+    /// Schema data (the definition text).
+    pub schema_data: Vec<u8>,
+    /// Message encoding (`cdr`).
+    pub message_encoding: String,
+    /// Channel metadata.
+    pub metadata: BTreeMap<String, String>,
+}
+
+struct ChannelEntry {
+    id: u16,
+    type_name: &'static str,
+}
+
+/// Streaming writer of a graspcue MCAP log. See the module documentation.
+pub struct LogWriter {
+    path: PathBuf,
+    inner: Option<mcap::Writer<CountingFile>>,
+    failed: bool,
+    schemas: HashMap<&'static str, u16>,
+    channels: HashMap<String, ChannelEntry>,
+    sequences: HashMap<u16, u32>,
+    file_len: Arc<AtomicU64>,
+    message_bytes: u64,
+    message_count: u64,
+}
+
+impl std::fmt::Debug for LogWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LogWriter")
+            .field("path", &self.path)
+            .field("messages", &self.message_count)
+            .field("bytes_written", &self.bytes_written())
+            .finish()
+    }
+}
+
+impl LogWriter {
+    /// Creates (truncates) `path` and writes the MCAP header.
+    pub fn create(path: impl AsRef<Path>, options: &WriterOptions) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        let file = File::create(&path).map_err(|e| LogError::io(&path, "create", e))?;
+        let file_len = Arc::new(AtomicU64::new(0));
+        let sink = CountingFile {
+            inner: BufWriter::with_capacity(FILE_BUFFER_BYTES, file),
+            pos: 0,
+            len: Arc::clone(&file_len),
+        };
+        let compression = match options.compression {
+            Compression::None => None,
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+        };
+        let writer = mcap::WriteOptions::new()
+            .profile(PROFILE)
+            .library(options.library.clone())
+            .compression(compression)
+            .chunk_size(Some(options.chunk_size.max(1)))
+            .use_chunks(true)
+            .compression_threads(0)
+            .create(sink)
+            .map_err(|e| LogError::Mcap {
+                path: path.clone(),
+                action: "write header".into(),
+                source: e,
+            })?;
+        Ok(LogWriter {
+            path,
+            inner: Some(writer),
+            failed: false,
+            schemas: HashMap::new(),
+            channels: HashMap::new(),
+            sequences: HashMap::new(),
+            file_len,
+            message_bytes: 0,
+            message_count: 0,
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Bytes handed to the file so far (at most [`FILE_BUFFER_BYTES`] of them may still sit in
+    /// the `BufWriter`). Grows as chunks fill: the writer does not hold messages back.
+    pub fn bytes_written(&self) -> u64 {
+        self.file_len.load(Ordering::Relaxed)
+    }
+
+    /// Total CDR payload bytes of the messages written so far.
+    pub fn message_bytes(&self) -> u64 {
+        self.message_bytes
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.message_count
+    }
+
+    fn writer(&mut self) -> Result<&mut mcap::Writer<CountingFile>> {
+        if self.failed {
+            return Err(LogError::WriterClosed {
+                path: self.path.clone(),
+                state: "failed",
+            });
+        }
+        match self.inner.as_mut() {
+            Some(w) => Ok(w),
+            None => Err(LogError::WriterClosed {
+                path: self.path.clone(),
+                state: "finished",
+            }),
+        }
+    }
+
+    fn mcap_err(&mut self, action: String, e: mcap::McapError) -> LogError {
+        self.failed = true;
+        LogError::Mcap {
+            path: self.path.clone(),
+            action,
+            source: e,
+        }
+    }
+
+    fn channel<M: RosMessage>(&mut self, topic: &Topic<M>) -> Result<u16> {
+        if let Some(c) = self.channels.get(topic.name()) {
+            if c.type_name != M::TYPE_NAME {
+                return Err(LogError::TopicTypeMismatch {
+                    path: self.path.clone(),
+                    topic: topic.name().to_owned(),
+                    registered: c.type_name.to_owned(),
+                    attempted: M::TYPE_NAME.to_owned(),
+                });
+            }
+            return Ok(c.id);
+        }
+        let schema_id = match self.schemas.get(M::TYPE_NAME) {
+            Some(&id) => id,
+            None => {
+                let r = self.writer()?.add_schema(
+                    M::TYPE_NAME,
+                    SCHEMA_ENCODING,
+                    M::DEFINITION.as_bytes(),
+                );
+                let id = r.map_err(|e| self.mcap_err(format!("add schema {}", M::TYPE_NAME), e))?;
+                self.schemas.insert(M::TYPE_NAME, id);
+                id
+            }
+        };
+        let mut metadata = BTreeMap::new();
+        metadata.insert(QOS_METADATA_KEY.to_owned(), topic.qos_yaml());
+        let r = self
+            .writer()?
+            .add_channel(schema_id, topic.name(), MESSAGE_ENCODING, &metadata);
+        let id = r.map_err(|e| self.mcap_err(format!("add channel {}", topic.name()), e))?;
+        self.channels.insert(
+            topic.name().to_owned(),
+            ChannelEntry {
+                id,
+                type_name: M::TYPE_NAME,
+            },
+        );
+        Ok(id)
+    }
+
+    /// Writes `msg` on `topic` at sim time `sim_time_nanos` (log time = publish time).
+    pub fn write<M: RosMessage>(
+        &mut self,
+        topic: &Topic<M>,
+        sim_time_nanos: u64,
+        msg: &M,
+    ) -> Result<()> {
+        self.write_with_times(topic, sim_time_nanos, sim_time_nanos, msg)
+    }
+
+    /// Writes `msg` on `topic` with distinct log and publish times (both sim time, ns).
+    pub fn write_with_times<M: RosMessage>(
+        &mut self,
+        topic: &Topic<M>,
+        log_time_nanos: u64,
+        publish_time_nanos: u64,
+        msg: &M,
+    ) -> Result<()> {
+        let channel_id = self.channel(topic)?;
+        let data = msg.encode().map_err(|e| LogError::Cdr {
+            type_name: M::TYPE_NAME.to_owned(),
+            topic: Some(topic.name().to_owned()),
+            source: e,
+        })?;
+        self.write_raw(channel_id, log_time_nanos, publish_time_nanos, &data)
+            .map_err(|e| match e {
+                LogError::Mcap { path, source, .. } => LogError::Mcap {
+                    path,
+                    action: format!("write message on {}", topic.name()),
+                    source,
+                },
+                e => e,
+            })
+    }
+
+    /// Registers a channel described raw (schema and metadata as given) and returns its id for
+    /// [`LogWriter::write_raw`]. Identical channels share an id.
+    pub fn add_raw_channel(&mut self, channel: &RawChannel) -> Result<u16> {
+        let schema_id = if channel.schema_name.is_empty() && channel.schema_data.is_empty() {
+            0
+        } else {
+            let r = self.writer()?.add_schema(
+                &channel.schema_name,
+                &channel.schema_encoding,
+                &channel.schema_data,
+            );
+            r.map_err(|e| self.mcap_err(format!("add schema {}", channel.schema_name), e))?
+        };
+        let r = self.writer()?.add_channel(
+            schema_id,
+            &channel.topic,
+            &channel.message_encoding,
+            &channel.metadata,
+        );
+        r.map_err(|e| self.mcap_err(format!("add channel {}", channel.topic), e))
+    }
+
+    /// Writes an already encoded payload on a channel id returned by this writer; sequence
+    /// numbers count per channel from 0.
+    pub fn write_raw(
+        &mut self,
+        channel_id: u16,
+        log_time_nanos: u64,
+        publish_time_nanos: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        let seq = self.sequences.entry(channel_id).or_insert(0);
+        let sequence = *seq;
+        *seq = seq.wrapping_add(1);
+        self.write_raw_sequenced(
+            channel_id,
+            sequence,
+            log_time_nanos,
+            publish_time_nanos,
+            data,
+        )
+    }
+
+    /// Like [`LogWriter::write_raw`] with an explicit sequence number (e.g. the original one
+    /// when copying a file).
+    pub fn write_raw_sequenced(
+        &mut self,
+        channel_id: u16,
+        sequence: u32,
+        log_time_nanos: u64,
+        publish_time_nanos: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        let header = MessageHeader {
+            channel_id,
+            sequence,
+            log_time: log_time_nanos,
+            publish_time: publish_time_nanos,
+        };
+        let r = self.writer()?.write_to_known_channel(&header, data);
+        r.map_err(|e| self.mcap_err(format!("write message on channel {channel_id}"), e))?;
+        self.message_bytes += data.len() as u64;
+        self.message_count += 1;
+        Ok(())
+    }
+
+    /// Writes a metadata record `name` with `entries`.
+    pub fn write_metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<()> {
+        let md = Metadata {
+            name: name.to_owned(),
+            metadata: entries.clone(),
+        };
+        let r = self.writer()?.write_metadata(&md);
+        r.map_err(|e| self.mcap_err(format!("write metadata {name}"), e))
+    }
+
+    /// Writes the run metadata record `graspcue`.
+    pub fn write_run_metadata(&mut self, run: &RunMetadata) -> Result<()> {
+        self.write_metadata(METADATA_RUN, &run.to_map())
+    }
+
+    /// Writes the metadata record `scenario` with keys `name` and `text`.
+    pub fn write_scenario_metadata(&mut self, name: &str, text: &str) -> Result<()> {
+        let mut m = BTreeMap::new();
+        m.insert("name".to_owned(), name.to_owned());
+        m.insert("text".to_owned(), text.to_owned());
+        self.write_metadata(METADATA_SCENARIO, &m)
+    }
+
+    /// Attaches a file. `log_time_nanos` is sim time; the attachment's create time is the same
+    /// (no wall clock in graspcue logs).
+    pub fn attach(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        log_time_nanos: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        self.attach_with_times(name, media_type, log_time_nanos, log_time_nanos, data)
+    }
+
+    /// Attaches a file with explicit log and create times (ns).
+    pub fn attach_with_times(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        log_time_nanos: u64,
+        create_time_nanos: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        let att = mcap::Attachment {
+            log_time: log_time_nanos,
+            create_time: create_time_nanos,
+            name: name.to_owned(),
+            media_type: media_type.to_owned(),
+            data: std::borrow::Cow::Borrowed(data),
+        };
+        let r = self.writer()?.attach(&att);
+        r.map_err(|e| self.mcap_err(format!("attach {name}"), e))
+    }
+
+    /// Attaches the scenario file (`application/toml`) under `file_name`.
+    pub fn attach_scenario(&mut self, file_name: &str, text: &str) -> Result<()> {
+        self.attach(file_name, SCENARIO_MEDIA_TYPE, 0, text.as_bytes())
+    }
+
+    /// Closes the current chunk and flushes the file, so everything written so far survives a
+    /// crash.
+    pub fn flush(&mut self) -> Result<()> {
+        let r = self.writer()?.flush();
+        r.map_err(|e| self.mcap_err("flush".into(), e))
+    }
+
+    /// Writes the summary section and footer and closes the file.
+    pub fn finish(mut self) -> Result<WriteSummary> {
+        self.finish_inner()
+    }
+
+    fn finish_inner(&mut self) -> Result<WriteSummary> {
+        if self.failed {
+            // Still try to leave a readable file behind.
+            if let Some(mut w) = self.inner.take() {
+                let _ = w.finish();
+            }
+            return Err(LogError::WriterClosed {
+                path: self.path.clone(),
+                state: "failed",
+            });
+        }
+        let mut w = self.inner.take().ok_or_else(|| LogError::WriterClosed {
+            path: self.path.clone(),
+            state: "finished",
+        })?;
+        let summary = w.finish().map_err(|e| LogError::Mcap {
+            path: self.path.clone(),
+            action: "finish".into(),
+            source: e,
+        })?;
+        let mut sink = w.into_inner();
+        sink.flush()
+            .map_err(|e| LogError::io(&self.path, "flush", e))?;
+        let stats = summary.stats.unwrap_or_default();
+        Ok(WriteSummary {
+            path: self.path.clone(),
+            message_count: stats.message_count,
+            chunk_count: stats.chunk_count,
+            channel_count: stats.channel_count,
+            schema_count: stats.schema_count,
+            attachment_count: stats.attachment_count,
+            metadata_count: stats.metadata_count,
+            file_bytes: sink.pos,
+        })
+    }
+}
+
+impl Drop for LogWriter {
+    /// Finishes the file if [`LogWriter::finish`] was not called (errors are ignored).
+    fn drop(&mut self) {
+        if self.inner.is_some() {
+            let _ = self.finish_inner();
+        }
+    }
+}
+
+/// `Durability` of a topic name according to the topic table (volatile when unknown).
+pub fn durability_of(topic: &str) -> Durability {
+    crate::topics::topic_info(topic)
+        .map(|t| t.durability)
+        .unwrap_or(Durability::Volatile)
+}
+
+/// The `offered_qos_profiles` metadata map of a topic name according to the topic table.
+pub fn channel_metadata_for(topic: &str) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert(
+        QOS_METADATA_KEY.to_owned(),
+        offered_qos_profiles(durability_of(topic)),
+    );
+    m
+}
