@@ -186,6 +186,11 @@ pub enum DamageKind {
         /// The channel id.
         channel_id: u16,
     },
+    /// Message records outside chunks in a file that has chunks: taken for damage, dropped.
+    UnchunkedMessagesIgnored {
+        /// How many.
+        count: u64,
+    },
     /// The summary's statistics count more messages than were recovered.
     MessagesMissing {
         /// Count in the statistics.
@@ -281,6 +286,10 @@ impl fmt::Display for Damage {
             DamageKind::UnknownChannel { channel_id } => write!(
                 f,
                 "messages on channel id {channel_id}, whose channel record was lost, dropped"
+            )?,
+            DamageKind::UnchunkedMessagesIgnored { count } => write!(
+                f,
+                "offset {o}: {count} message records outside chunks in a chunked file taken for damage and dropped"
             )?,
             DamageKind::MessagesMissing { expected, recovered } => write!(
                 f,
@@ -793,6 +802,17 @@ impl<'a> Body<'a> {
         }
         Ok(m)
     }
+    /// Fails when bytes are left after the last field (a record whose declared length is
+    /// larger than its content: its length is damaged).
+    fn done(&self, what: &str) -> ParseResult<()> {
+        if self.left() != 0 {
+            return Err(format!(
+                "{what}: {} bytes after the last field",
+                self.left()
+            ));
+        }
+        Ok(())
+    }
     fn rest(&mut self) -> &'a [u8] {
         let s = &self.b[self.p..];
         self.p = self.b.len();
@@ -829,6 +849,7 @@ fn parse_schema(body: &[u8]) -> ParseResult<SchemaInfo> {
     let name = b.string("schema name")?;
     let encoding = b.string("schema encoding")?;
     let data = b.bytes_u32("schema data")?.to_vec();
+    b.done("schema")?;
     if id == 0 {
         return Err("schema id 0 is reserved".into());
     }
@@ -842,13 +863,15 @@ fn parse_schema(body: &[u8]) -> ParseResult<SchemaInfo> {
 
 fn parse_channel(body: &[u8]) -> ParseResult<ChannelInfo> {
     let mut b = Body::new(body);
-    Ok(ChannelInfo {
+    let c = ChannelInfo {
         id: b.u16("channel id")?,
         schema_id: b.u16("channel schema_id")?,
         topic: b.string("channel topic")?,
         message_encoding: b.string("channel message_encoding")?,
         metadata: b.string_map("channel metadata")?,
-    })
+    };
+    b.done("channel")?;
+    Ok(c)
 }
 
 fn parse_message(body: &[u8]) -> ParseResult<LogMessage> {
@@ -864,10 +887,12 @@ fn parse_message(body: &[u8]) -> ParseResult<LogMessage> {
 
 fn parse_metadata(body: &[u8]) -> ParseResult<MetadataRecord> {
     let mut b = Body::new(body);
-    Ok(MetadataRecord {
+    let m = MetadataRecord {
         name: b.string("metadata name")?,
         entries: b.string_map("metadata entries")?,
-    })
+    };
+    b.done("metadata")?;
+    Ok(m)
 }
 
 /// Parses an attachment; `Ok(Err(record))` when only the CRC is wrong.
@@ -882,6 +907,7 @@ fn parse_attachment(
     let data = b.bytes_u64("attachment data")?;
     let crc_end = b.p;
     let crc = b.u32("attachment crc")?;
+    b.done("attachment")?;
     let rec = AttachmentRecord {
         name,
         media_type,
@@ -897,7 +923,7 @@ fn parse_attachment(
 
 fn parse_statistics(body: &[u8]) -> ParseResult<Statistics> {
     let mut b = Body::new(body);
-    Ok(Statistics {
+    let s = Statistics {
         message_count: b.u64("statistics message_count")?,
         schema_count: b.u16("statistics schema_count")?,
         channel_count: b.u32("statistics channel_count")?,
@@ -907,7 +933,9 @@ fn parse_statistics(body: &[u8]) -> ParseResult<Statistics> {
         message_start_time: b.u64("statistics message_start_time")?,
         message_end_time: b.u64("statistics message_end_time")?,
         channel_message_counts: b.int_map("statistics channel_message_counts")?,
-    })
+    };
+    b.done("statistics")?;
+    Ok(s)
 }
 
 /// Number of entries of a message index record.
@@ -921,6 +949,7 @@ fn parse_message_index(body: &[u8]) -> ParseResult<u64> {
         ));
     }
     b.take(n, "message index records")?;
+    b.done("message index")?;
     Ok((n / 16) as u64)
 }
 
@@ -978,8 +1007,8 @@ fn check_other(op: u8, body: &[u8], exact: bool) -> ParseResult<()> {
         }
         _ => {}
     }
-    if exact && b.left() != 0 {
-        return Err(format!("{} bytes after the last field", b.left()));
+    if exact {
+        b.done(opcode_name(op))?;
     }
     Ok(())
 }
@@ -1053,8 +1082,13 @@ fn check_chunk(h: &ChunkHeader<'_>) -> std::result::Result<Vec<u8>, (DamageKind,
 struct Scanner<'a> {
     data: &'a [u8],
     out: LogContents,
-    /// Messages with their file order, sorted at the end.
+    /// Messages of chunks, in file order (sorted at the end).
     messages: Vec<LogMessage>,
+    /// Top-level (unchunked) messages with their offsets.
+    unchunked: Vec<(usize, LogMessage)>,
+    /// Whether the file has chunk structure (chunk, message index or chunk index records, even
+    /// damaged ones): then top-level message records can only come from damage.
+    chunked: bool,
     /// Index in `damage.items` of the last lost chunk, to add the counts of the message index
     /// records that follow it.
     lost_chunk: Option<usize>,
@@ -1080,6 +1114,8 @@ impl<'a> Scanner<'a> {
             data,
             out: LogContents::default(),
             messages: Vec::new(),
+            unchunked: Vec::new(),
+            chunked: false,
             lost_chunk: None,
             seen_header: false,
             seen_data_end: false,
@@ -1147,6 +1183,7 @@ impl<'a> Scanner<'a> {
             let avail = (left - 9) as u64;
             let known = (op::HEADER..=op::DATA_END).contains(&opcode) || opcode >= 0x80;
             let step = if opcode == op::CHUNK {
+                self.chunked = true;
                 self.chunk(pos, rlen)
             } else if !known {
                 Step::Bad(format!("unknown opcode 0x{opcode:02x}"))
@@ -1196,14 +1233,21 @@ impl<'a> Scanner<'a> {
         if opcode != op::MESSAGE_INDEX {
             self.lost_chunk = None;
         }
+        if matches!(opcode, op::MESSAGE_INDEX | op::CHUNK_INDEX) {
+            self.chunked = true;
+        }
         if self.seen_data_end && opcode != op::FOOTER {
             self.seen_summary = true;
         }
         match opcode {
             op::HEADER => {
                 let mut b = Body::new(body);
-                match (b.string("header profile"), b.string("header library")) {
-                    (Ok(p), Ok(l)) => {
+                match (
+                    b.string("header profile"),
+                    b.string("header library"),
+                    b.done("header"),
+                ) {
+                    (Ok(p), Ok(l), Ok(())) => {
                         if !self.seen_header {
                             self.out.profile = Some(p);
                             self.out.library = Some(l);
@@ -1211,7 +1255,7 @@ impl<'a> Scanner<'a> {
                         self.seen_header = true;
                         Step::Next
                     }
-                    (Err(e), _) | (_, Err(e)) => Step::Bad(e),
+                    (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Bad(e),
                 }
             }
             op::SCHEMA => match parse_schema(body) {
@@ -1230,7 +1274,7 @@ impl<'a> Scanner<'a> {
             },
             op::MESSAGE => match parse_message(body) {
                 Ok(m) => {
-                    self.messages.push(m);
+                    self.unchunked.push((pos, m));
                     Step::Next
                 }
                 Err(e) => Step::Bad(e),
@@ -1278,7 +1322,10 @@ impl<'a> Scanner<'a> {
             },
             op::DATA_END => {
                 let mut b = Body::new(body);
-                match b.u32("data end data_section_crc") {
+                match b
+                    .u32("data end data_section_crc")
+                    .and_then(|c| b.done("data end").map(|_| c))
+                {
                     Ok(stored) => {
                         if !self.seen_data_end && stored != 0 {
                             let computed = crc32fast::hash(&self.data[..pos]);
@@ -1302,6 +1349,7 @@ impl<'a> Scanner<'a> {
                     let start = b.u64("footer summary_start")?;
                     b.u64("footer summary_offset_start")?;
                     let crc = b.u32("footer summary_crc")?;
+                    b.done("footer")?;
                     Ok((start, crc))
                 })();
                 match parsed {
@@ -1325,7 +1373,7 @@ impl<'a> Scanner<'a> {
                 }
             }
             op::CHUNK_INDEX | op::ATTACHMENT_INDEX | op::METADATA_INDEX | op::SUMMARY_OFFSET => {
-                match check_other(opcode, body, false) {
+                match check_other(opcode, body, true) {
                     Ok(()) => Step::Next,
                     Err(e) => Step::Bad(e),
                 }
@@ -1599,6 +1647,23 @@ impl<'a> Scanner<'a> {
             self.out.damage.push(len, DamageKind::MissingFooter, None);
         } else if !self.end_magic_ok {
             self.out.damage.push(len, DamageKind::BadEndMagic, None);
+        }
+        // Top-level message records: valid in an unchunked file; in a chunked file (every
+        // common writer, ours included, puts all messages in chunks) they can only be damaged
+        // records that happen to parse, so they are dropped.
+        if self.chunked {
+            if let Some(&(first, _)) = self.unchunked.first() {
+                self.out.damage.push(
+                    first as u64,
+                    DamageKind::UnchunkedMessagesIgnored {
+                        count: self.unchunked.len() as u64,
+                    },
+                    None,
+                );
+            }
+        } else {
+            let mut top: Vec<LogMessage> = self.unchunked.drain(..).map(|(_, m)| m).collect();
+            self.messages.append(&mut top);
         }
         // Drop messages on unknown channels.
         let mut unknown: BTreeMap<u16, u64> = BTreeMap::new();

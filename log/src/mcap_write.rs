@@ -27,7 +27,7 @@ use std::sync::Arc;
 use mcap::records::{MessageHeader, Metadata};
 
 use crate::error::{LogError, Result};
-use crate::msgs::RosMessage;
+use crate::msgs::{Decoded, RosMessage};
 use crate::topics::{offered_qos_profiles, Durability, Topic};
 
 /// MCAP profile of graspcue logs.
@@ -313,44 +313,75 @@ impl LogWriter {
     }
 
     fn channel<M: RosMessage>(&mut self, topic: &Topic<M>) -> Result<u16> {
-        if let Some(c) = self.channels.get(topic.name()) {
-            if c.type_name != M::TYPE_NAME {
+        self.typed_channel(
+            topic.name(),
+            M::TYPE_NAME,
+            M::DEFINITION,
+            topic.durability(),
+        )
+    }
+
+    fn typed_channel(
+        &mut self,
+        topic: &str,
+        type_name: &'static str,
+        definition: &'static str,
+        durability: Durability,
+    ) -> Result<u16> {
+        if let Some(c) = self.channels.get(topic) {
+            if c.type_name != type_name {
                 return Err(LogError::TopicTypeMismatch {
                     path: self.path.clone(),
-                    topic: topic.name().to_owned(),
+                    topic: topic.to_owned(),
                     registered: c.type_name.to_owned(),
-                    attempted: M::TYPE_NAME.to_owned(),
+                    attempted: type_name.to_owned(),
                 });
             }
             return Ok(c.id);
         }
-        let schema_id = match self.schemas.get(M::TYPE_NAME) {
+        let schema_id = match self.schemas.get(type_name) {
             Some(&id) => id,
             None => {
-                let r = self.writer()?.add_schema(
-                    M::TYPE_NAME,
-                    SCHEMA_ENCODING,
-                    M::DEFINITION.as_bytes(),
-                );
-                let id = r.map_err(|e| self.mcap_err(format!("add schema {}", M::TYPE_NAME), e))?;
-                self.schemas.insert(M::TYPE_NAME, id);
+                let r =
+                    self.writer()?
+                        .add_schema(type_name, SCHEMA_ENCODING, definition.as_bytes());
+                let id = r.map_err(|e| self.mcap_err(format!("add schema {type_name}"), e))?;
+                self.schemas.insert(type_name, id);
                 id
             }
         };
         let mut metadata = BTreeMap::new();
-        metadata.insert(QOS_METADATA_KEY.to_owned(), topic.qos_yaml());
+        metadata.insert(
+            QOS_METADATA_KEY.to_owned(),
+            offered_qos_profiles(durability),
+        );
         let r = self
             .writer()?
-            .add_channel(schema_id, topic.name(), MESSAGE_ENCODING, &metadata);
-        let id = r.map_err(|e| self.mcap_err(format!("add channel {}", topic.name()), e))?;
-        self.channels.insert(
-            topic.name().to_owned(),
-            ChannelEntry {
-                id,
-                type_name: M::TYPE_NAME,
-            },
-        );
+            .add_channel(schema_id, topic, MESSAGE_ENCODING, &metadata);
+        let id = r.map_err(|e| self.mcap_err(format!("add channel {topic}"), e))?;
+        self.channels
+            .insert(topic.to_owned(), ChannelEntry { id, type_name });
         Ok(id)
+    }
+
+    /// Writes a message of any known type (a [`Decoded`]) on `topic` with the given durability,
+    /// e.g. when copying or filtering a log. Log and publish time are sim time, ns.
+    pub fn write_decoded(
+        &mut self,
+        topic: &str,
+        durability: Durability,
+        log_time_nanos: u64,
+        publish_time_nanos: u64,
+        msg: &Decoded,
+    ) -> Result<()> {
+        let channel_id =
+            self.typed_channel(topic, msg.type_name(), msg.definition(), durability)?;
+        let data = msg.encode().map_err(|e| LogError::Cdr {
+            type_name: msg.type_name().to_owned(),
+            topic: Some(topic.to_owned()),
+            source: e,
+        })?;
+        self.write_raw(channel_id, log_time_nanos, publish_time_nanos, &data)
     }
 
     /// Writes `msg` on `topic` at sim time `sim_time_nanos` (log time = publish time).
