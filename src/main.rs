@@ -6,7 +6,11 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use graspcue_log::robot_state::RobotState;
 use graspcue_model::panda::{JointVector, Model, NQ};
-use std::path::PathBuf;
+use graspcue_log::cost_report;
+use graspcue_log::scenario::Scenario;
+use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -41,6 +45,24 @@ enum Command {
         /// Only check that the file equals the generated text (exit 3 if not).
         #[arg(long)]
         check: bool,
+    },
+    /// What would this grasp cost me later? H, its gradient, reachability and ground truth.
+    Cost {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// The grasp in the object's CoM frame, `^c x_g`: "x,y,z,qx,qy,qz,qw" (m, unit quaternion).
+        #[arg(long, allow_hyphen_values = true)]
+        grasp: String,
+        /// The grasped object (default: the object the scenario's task carries).
+        #[arg(long)]
+        object: Option<String>,
+        /// Finger opening when closed on the object, m.
+        #[arg(long, default_value_t = 0.04)]
+        opening: f64,
+        /// Print JSON (stable field names, see README).
+        #[arg(long)]
+        json: bool,
     },
     /// The main job: record a small study, verify it, analyze it, write the report and a Rerun file.
     Demo {
@@ -95,6 +117,72 @@ fn parse_joints(flag: &str, text: &str) -> Result<JointVector, UsageError> {
     Ok(v)
 }
 
+fn parse_grasp(text: &str) -> Result<Isometry3<f64>, UsageError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 7 {
+        return Err(UsageError(format!(
+            "--grasp: expected 7 comma-separated numbers x,y,z,qx,qy,qz,qw, got {}",
+            parts.len()
+        )));
+    }
+    let mut v = [0.0; 7];
+    for (i, p) in parts.iter().enumerate() {
+        v[i] = p
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| UsageError(format!("--grasp: value {} ({p:?}) is not a finite number", i + 1)))?;
+    }
+    let q = Quaternion::new(v[6], v[3], v[4], v[5]);
+    let norm = q.norm();
+    if (norm - 1.0).abs() > 1e-3 {
+        return Err(UsageError(format!("--grasp: quaternion norm is {norm:.6}, expected 1")));
+    }
+    Ok(Isometry3::from_parts(
+        Translation3::new(v[0], v[1], v[2]),
+        UnitQuaternion::from_quaternion(q),
+    ))
+}
+
+fn cost(scenario_path: &Path, grasp: &str, object: Option<&str>, opening: f64, json: bool) -> Result<()> {
+    let com_from_grasp = parse_grasp(grasp)?;
+    if !(0.0..=graspcue_model::panda::MAX_OPENING_M).contains(&opening) {
+        return Err(UsageError(format!("--opening: {opening} m is outside 0..0.08 m")).into());
+    }
+    let scenario = Scenario::load(scenario_path)?;
+    let task = scenario.task.as_ref().ok_or_else(|| {
+        UsageError(format!("{}: the scenario has no [task], so a grasp has no post-grasp motion", scenario_path.display()))
+    })?;
+    if let Some(name) = object {
+        let idx = scenario.scene.object_index(name).ok_or_else(|| {
+            UsageError(format!("--object: {}: no object named {name:?}", scenario_path.display()))
+        })?;
+        if idx != task.object {
+            return Err(UsageError(format!(
+                "--object: {}: the task carries {:?}, not {name:?}",
+                scenario_path.display(),
+                scenario.scene.objects[task.object].name
+            ))
+            .into());
+        }
+    }
+    let model = Model::panda_with_hand();
+    let mut data = graspcue_model::panda::Data::new(&model);
+    let motion = TaskMotion {
+        object: task.object,
+        trajectory: &task.trajectory,
+        dt_secs: task.dt_secs,
+    };
+    let eval = evaluate_grasp(&model, &mut data, &scenario.scene, &motion, &com_from_grasp, opening, &scenario.cost, &scenario.q_start)?;
+    let report = cost_report::cost_json(&scenario.file.name, &scenario.scene, task.object, &com_from_grasp, &eval, task.dt_secs);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", cost_report::cost_text(&report));
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Robot { q, qd, qdd, json } => {
@@ -135,6 +223,13 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
         }
+        Command::Cost {
+            scenario,
+            grasp,
+            object,
+            opening,
+            json,
+        } => cost(&scenario, &grasp, object.as_deref(), opening, json),
         Command::Demo { out } => {
             println!(
                 "graspcue demo: the study recorder, verifier, analysis and Rerun export are coming \

@@ -13,9 +13,20 @@
 //! - [`se3`]: the fast rotation-matrix transform used inside the kinematics, and pose helpers.
 //! - [`panda`]: Franka Emika Panda + Franka Hand: kinematics, Jacobians, body points, IK,
 //!   rigid-body dynamics (RNEA, CRBA, Coriolis, gravity), friction, link volumes.
+//! - [`scene`]: table, convex obstacles `A x <= b`, objects, the post-grasp trajectory.
+//! - [`post_grasp`]: the post-grasp joint path `q(t) = IK(^r x_c(t) · ^c x_g)`.
+//! - [`cost`]: the collision cost of seed 000 eqs. (1)–(2) and its gradient (eqs. (3)–(4)).
+//! - [`contact`]: ground-truth contact of the executed motion (parry3d).
+//! - [`evaluate`]: one grasp against a task: path, cost, gradient, ground truth.
 //! - [`locomo`]: LoCoMo grasp generation on point clouds (seed 001 §II.B–C), gripper models.
+//! - [`camera`]: the simulated RGB-D camera.
 
 pub mod camera;
 pub mod locomo;
 pub mod panda;
 pub mod se3;
+pub mod contact;
+pub mod cost;
+pub mod post_grasp;
+pub mod scene;
+pub mod evaluate;

@@ -1,6 +1,8 @@
 //! Grasp hypothesis generation and ranking (seed 001 §II.C, eqs. (10)–(11)) and the teleop
 //! pool (SPEC.md "Grasp candidates and costs").
 
+use std::collections::BTreeMap;
+
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::cloud::{voxel_representatives, PointCloud};
@@ -56,6 +58,9 @@ pub struct GraspSet {
     pub pair_count: usize,
 }
 
+/// Edge of the cells grouping cloud points for the collision checks.
+const COLLISION_CELL_M: f64 = 0.05;
+
 /// A collision-free hypothesis, compact.
 #[derive(Clone, Copy, Debug)]
 struct Hyp {
@@ -83,8 +88,8 @@ struct EnvBox {
     hx: f64,
     hy: f64,
     hz: f64,
-    r2_min: f64,
-    r2_max: f64,
+    r_min: f64,
+    r_max: f64,
 }
 
 impl EnvBox {
@@ -116,16 +121,15 @@ impl EnvBox {
             hx: h.x,
             hy: h.y,
             hz: h.z,
-            r2_min: nx * nx + nz * nz,
-            r2_max: fx * fx + fz * fz,
+            r_min: (nx * nx + nz * nz).sqrt(),
+            r_max: (fx * fx + fz * fz).sqrt(),
         }
     }
 }
 
 /// Everything the per-pair evaluation needs, computed once per call.
 struct Context<'a> {
-    cloud: &'a PointCloud,
-    index: &'a PointIndex,
+    cells: &'a Cells,
     boxes: [EnvBox; 3],
     raw_boxes: [GripperBox; 3],
     cs: Vec<(f64, f64)>,
@@ -144,7 +148,18 @@ impl Context<'_> {
     }
 
     /// Bit k set = rotation k is free of cloud points and above the table.
-    fn free_rotations(&self, mid: &Point3<f64>, f: &Rotation3<f64>, nbrs: &[usize]) -> u64 {
+    ///
+    /// Exact, accelerated by the cells: a cell whose bounding sphere misses every box (for
+    /// all rotations, by the rotation-invariant slab and radius bounds, or for one rotation)
+    /// is skipped; one lying wholly inside a box blocks that rotation; only cells straddling a
+    /// box boundary have their points tested one by one.
+    fn free_rotations(
+        &self,
+        mid: &Point3<f64>,
+        f: &Rotation3<f64>,
+        cell_list: &[usize],
+        local: &mut Vec<[f64; 3]>,
+    ) -> u64 {
         let n_rot = self.cs.len();
         let all: u64 = if n_rot >= 64 {
             u64::MAX
@@ -175,38 +190,78 @@ impl Context<'_> {
         let xf = m.column(0).into_owned();
         let yf = m.column(1).into_owned();
         let zf = m.column(2).into_owned();
-        let pts = &self.cloud.points;
-        for &q in nbrs {
-            let d = pts[q] - mid;
+        let cells = self.cells;
+        for &ci in cell_list {
+            let d = cells.centers[ci] - mid;
+            let rho = cells.radii[ci];
             let a = d.dot(&xf);
-            let mut relevant = [false; 3];
-            let mut any = false;
-            let mut bc = None;
+            let mut rel = 0u8;
             for (bi, b) in self.boxes.iter().enumerate() {
-                if (a - b.cy).abs() <= b.hy {
-                    let (bb, cc) = *bc.get_or_insert_with(|| (d.dot(&yf), d.dot(&zf)));
-                    let r2 = bb * bb + cc * cc;
-                    if r2 >= b.r2_min - 1e-12 && r2 <= b.r2_max + 1e-12 {
-                        relevant[bi] = true;
-                        any = true;
-                    }
+                if (a - b.cy).abs() <= b.hy + rho {
+                    rel |= 1 << bi;
                 }
             }
-            if !any {
+            if rel == 0 {
                 continue;
             }
-            let (bb, cc) = bc.unwrap_or((0.0, 0.0));
+            let bb = d.dot(&yf);
+            let cc = d.dot(&zf);
+            let r = (bb * bb + cc * cc).sqrt();
+            for (bi, b) in self.boxes.iter().enumerate() {
+                if rel & (1 << bi) != 0 && (r - rho > b.r_max || r + rho < b.r_min) {
+                    rel &= !(1 << bi);
+                }
+            }
+            if rel == 0 {
+                continue;
+            }
+            let mut have_local = false;
             for (k, &(c, s)) in self.cs.iter().enumerate() {
                 if blocked & (1 << k) != 0 {
                     continue;
                 }
                 let z = bb * c + cc * s;
                 let x = cc * c - bb * s;
-                let hit =
-                    self.boxes.iter().zip(relevant).any(|(b, rel)| {
-                        rel && (x - b.cx).abs() <= b.hx && (z - b.cz).abs() <= b.hz
+                let mut inside = false;
+                let mut undecided = 0u8;
+                for (bi, b) in self.boxes.iter().enumerate() {
+                    if rel & (1 << bi) == 0 {
+                        continue;
+                    }
+                    let dx = (x - b.cx).abs();
+                    let dy = (a - b.cy).abs();
+                    let dz = (z - b.cz).abs();
+                    if dx > b.hx + rho || dy > b.hy + rho || dz > b.hz + rho {
+                        continue;
+                    }
+                    if dx + rho <= b.hx && dy + rho <= b.hy && dz + rho <= b.hz {
+                        inside = true;
+                        break;
+                    }
+                    undecided |= 1 << bi;
+                }
+                if !inside && undecided != 0 {
+                    if !have_local {
+                        local.clear();
+                        let (s0, s1) = (cells.start[ci], cells.start[ci + 1]);
+                        for q in s0..s1 {
+                            let dq = cells.points[q] - mid;
+                            local.push([dq.dot(&xf), dq.dot(&yf), dq.dot(&zf)]);
+                        }
+                        have_local = true;
+                    }
+                    inside = local.iter().any(|&[qa, qb, qc]| {
+                        let qz = qb * c + qc * s;
+                        let qx = qc * c - qb * s;
+                        self.boxes.iter().enumerate().any(|(bi, b)| {
+                            undecided & (1 << bi) != 0
+                                && (qx - b.cx).abs() <= b.hx
+                                && (qa - b.cy).abs() <= b.hy
+                                && (qz - b.cz).abs() <= b.hz
+                        })
                     });
-                if hit {
+                }
+                if inside {
                     blocked |= 1 << k;
                 }
             }
@@ -215,6 +270,66 @@ impl Context<'_> {
             }
         }
         all & !blocked
+    }
+}
+
+/// The cloud grouped into cubic cells, each with a bounding sphere, for the collision checks.
+struct Cells {
+    centers: Vec<Point3<f64>>,
+    radii: Vec<f64>,
+    /// Points of cell `c` are `points[start[c]..start[c + 1]]`.
+    start: Vec<usize>,
+    points: Vec<Point3<f64>>,
+    index: PointIndex,
+    max_radius: f64,
+}
+
+impl Cells {
+    fn new(points: &[Point3<f64>], cell_m: f64) -> Self {
+        let mut map: BTreeMap<[i64; 3], Vec<usize>> = BTreeMap::new();
+        for (i, p) in points.iter().enumerate() {
+            let key = [
+                (p.x / cell_m).floor() as i64,
+                (p.y / cell_m).floor() as i64,
+                (p.z / cell_m).floor() as i64,
+            ];
+            map.entry(key).or_default().push(i);
+        }
+        let mut centers = Vec::with_capacity(map.len());
+        let mut radii = Vec::with_capacity(map.len());
+        let mut start = Vec::with_capacity(map.len() + 1);
+        let mut pts = Vec::with_capacity(points.len());
+        let mut max_radius: f64 = 0.0;
+        for idx in map.values() {
+            let mut lo = points[idx[0]].coords;
+            let mut hi = lo;
+            for &i in idx {
+                lo = lo.inf(&points[i].coords);
+                hi = hi.sup(&points[i].coords);
+            }
+            let c = Point3::from((lo + hi) * 0.5);
+            let r = idx
+                .iter()
+                .map(|&i| (points[i] - c).norm())
+                .fold(0.0, f64::max)
+                * (1.0 + 1e-12)
+                + 1e-12;
+            start.push(pts.len());
+            pts.extend(idx.iter().map(|&i| points[i]));
+            centers.push(c);
+            radii.push(r);
+            max_radius = max_radius.max(r);
+        }
+        start.push(pts.len());
+        let index = PointIndex::new(&centers);
+        Cells {
+            centers,
+            radii,
+            start,
+            points: pts,
+            index,
+            max_radius,
+        }
     }
 }
 
@@ -251,7 +366,6 @@ fn hypotheses(
     };
     let pairs = contact_pairs(
         cloud,
-        &index,
         &candidates,
         gripper.min_opening_m,
         gripper.max_opening_m,
@@ -265,9 +379,9 @@ fn hypotheses(
             (t.cos(), t.sin())
         })
         .collect();
+    let cells = Cells::new(&cloud.points, COLLISION_CELL_M);
     let ctx = Context {
-        cloud,
-        index: &index,
+        cells: &cells,
         boxes: [
             EnvBox::new(&raw_boxes[0]),
             EnvBox::new(&raw_boxes[1]),
@@ -287,6 +401,9 @@ fn hypotheses(
     let mut hyps = Vec::new();
     let mut nbrs = Vec::new();
     let mut pad_scratch = Vec::new();
+    let mut local = Vec::new();
+    let mut keyed: Vec<(f64, usize)> = Vec::new();
+    let palm_r = 0.5 * (ctx.boxes[0].r_min + ctx.boxes[0].r_max);
     let mut current_i = usize::MAX;
     for &(i, j) in &pairs {
         let p1 = &cloud.points[i];
@@ -297,11 +414,27 @@ fn hypotheses(
         if i != current_i {
             // Every pair of contact i has its midpoint within max_opening/2 of p_i, so one
             // query per first contact covers the gripper at all of them.
-            ctx.index
-                .within_unsorted(p1, reach + 0.5 * gripper.max_opening_m + 1e-9, &mut nbrs);
+            cells.index.within_unsorted(
+                p1,
+                reach + 0.5 * gripper.max_opening_m + cells.max_radius + 1e-9,
+                &mut nbrs,
+            );
+            // Likely blockers first, so fully blocked pairs stop early: the pairs of contact i
+            // close roughly along its normal, and the palm sweeps the cells at a distance of
+            // `palm_r` from that axis. (Order only affects speed; the result is exact.)
+            let n1 = cloud.normals[i].normalize();
+            keyed.clear();
+            keyed.extend(nbrs.iter().map(|&c| {
+                let d = cells.centers[c] - p1;
+                let r = (d - n1 * d.dot(&n1)).norm();
+                ((r - palm_r).abs(), c)
+            }));
+            keyed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            nbrs.clear();
+            nbrs.extend(keyed.iter().map(|&(_, c)| c));
             current_i = i;
         }
-        let free = ctx.free_rotations(&mid, &f, &nbrs);
+        let free = ctx.free_rotations(&mid, &f, &nbrs, &mut local);
         if free == 0 {
             continue;
         }

@@ -63,9 +63,8 @@ pub fn metric_with_index(
         .iter()
         .zip(&cloud.normals)
         .map(|(p, n)| {
+            // The tree's order is fixed for a given cloud, so the sum is reproducible.
             index.within_unsorted(p, params.rho_m, &mut nbrs);
-            // Sum in ascending index order so the value does not depend on the tree's order.
-            nbrs.sort_unstable();
             let zms = if nbrs.is_empty() {
                 Vector3::zeros()
             } else {

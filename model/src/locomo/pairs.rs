@@ -62,8 +62,12 @@ pub fn force_closure(
     if !(len > 1e-12) {
         return false;
     }
+    let (l1, l2) = (n1.norm(), n2.norm());
+    if !(l1 > 0.0 && l2 > 0.0) {
+        return false;
+    }
     let x = d / len;
-    -x.dot(n1) >= cos_cone && x.dot(n2) >= cos_cone
+    -x.dot(n1) / l1 >= cos_cone && x.dot(n2) / l2 >= cos_cone
 }
 
 /// Cosine of the friction cone half-angle for friction coefficient `mu` (mu = 1 → 45°).
@@ -95,41 +99,56 @@ fn pair_ok(
 }
 
 /// All ordered pairs `(i, j)` of `candidates` (indices into `cloud`) with
-/// `min_opening ≤ |p_i - p_j| ≤ max_opening` that pass [`force_closure`], found with the k-d
-/// tree (`index` over all of `cloud.points`). Sorted ascending by `(i, j)`.
+/// `min_opening ≤ |p_i - p_j| ≤ max_opening` that pass [`force_closure`], found with a k-d tree
+/// over the candidate points. Sorted ascending by `(i, j)`; equal to
+/// [`contact_pairs_brute_force`].
+///
+/// The query for contact `i` is not the whole opening sphere but the smallest sphere holding
+/// the friction cone truncated at the opening: a partner must lie within the cone half-angle
+/// `alpha` of the inward normal `u = -n_i` and within `L = max_opening`, and every such point
+/// lies in the sphere of centre `p_i + R·u` and radius `R = L / (2 cos alpha)` (a point at
+/// distance `d ≤ L` and angle `beta ≤ alpha` from `u` is `|q - c|² = d² - 2dR cos beta + R²
+/// ≤ R²` from the centre). Used while `R < L` (alpha < 60°), else the opening sphere.
 pub fn contact_pairs(
     cloud: &PointCloud,
-    index: &PointIndex,
     candidates: &[usize],
     min_opening: f64,
     max_opening: f64,
     cos_cone: f64,
 ) -> Vec<(usize, usize)> {
     let n = cloud.len();
-    let mut is_candidate = vec![false; n];
-    for &c in candidates {
-        if c < n {
-            is_candidate[c] = true;
-        }
-    }
     let mut sorted: Vec<usize> = candidates.iter().copied().filter(|&c| c < n).collect();
     sorted.sort_unstable();
     sorted.dedup();
+    let sub: Vec<Point3<f64>> = sorted.iter().map(|&i| cloud.points[i]).collect();
+    let index = PointIndex::new(&sub);
     let mut out = Vec::new();
     let mut nbrs = Vec::new();
+    let mut accepted = Vec::new();
+    let slack = |r: f64| r * (1.0 + 1e-9) + 1e-12;
     for &i in &sorted {
-        // Query a hair wider than the opening and filter exactly, so the result equals the
-        // brute-force set even at the boundary.
-        index.within(
-            &cloud.points[i],
-            max_opening * (1.0 + 1e-9) + 1e-12,
-            &mut nbrs,
-        );
-        for &j in &nbrs {
-            if is_candidate[j] && pair_ok(cloud, i, j, min_opening, max_opening, cos_cone) {
-                out.push((i, j));
+        let p = &cloud.points[i];
+        let nn = cloud.normals[i].norm();
+        let r_cone = if cos_cone > 0.5 && nn > 0.0 {
+            max_opening / (2.0 * cos_cone)
+        } else {
+            f64::INFINITY
+        };
+        if r_cone < max_opening {
+            let u = -cloud.normals[i] / nn;
+            index.within_unsorted(&(p + u * r_cone), slack(r_cone), &mut nbrs);
+        } else {
+            index.within_unsorted(p, slack(max_opening), &mut nbrs);
+        }
+        accepted.clear();
+        for &k in &nbrs {
+            let j = sorted[k];
+            if pair_ok(cloud, i, j, min_opening, max_opening, cos_cone) {
+                accepted.push(j);
             }
         }
+        accepted.sort_unstable();
+        out.extend(accepted.iter().map(|&j| (i, j)));
     }
     out
 }

@@ -1,0 +1,509 @@
+//! Scenario files (TOML): the world, the task and every parameter of a session.
+//!
+//! Every table rejects unknown fields; a parse error names the file, the line and column and
+//! the field. Values are validated after parsing (finite numbers, positive sizes, increasing
+//! waypoint times, names that resolve) and the error names the file and the field path, e.g.
+//! `task1.toml: obstacles[0].half_extents_m: must be finite and positive`.
+//!
+//! Conventions: lengths in m, angles in rad, times in s; the world frame is the Panda base
+//! `panda_link0` (z up). Orientations are roll-pitch-yaw `rpy_rad = [r, p, y]` meaning
+//! `R = Rz(y) Ry(p) Rx(r)` (URDF convention).
+//!
+//! ```toml
+//! name = "task1"                      # identifier, used in logs and reports
+//! description = "..."                 # free text (optional)
+//!
+//! [robot]
+//! q_start_rad = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]   # slave start (optional: q_ready)
+//!
+//! [table]
+//! height_m = 0.0                      # the table top is the plane z = height_m
+//! center_xy_m = [0.5, 0.0]            # drawing only
+//! size_xy_m = [1.0, 1.4]              # drawing only
+//!
+//! [[obstacles]]                       # convex polytopes A x <= b
+//! name = "wall"
+//! kind = "box"                        # "box" or "hull"
+//! center_m = [0.5, 0.3, 0.15]         # box: centre ...
+//! half_extents_m = [0.2, 0.02, 0.15]  # ... half sizes ...
+//! rpy_rad = [0, 0, 0]                 # ... and orientation (optional)
+//! # kind = "hull": points_m = [[x, y, z], ...] (at least 4, not coplanar)
+//!
+//! [[objects]]
+//! name = "bar"
+//! position_m = [0.5, -0.2, 0.02]      # ^r x_c at rest: the CoM frame
+//! rpy_rad = [0, 0, 0]
+//! [[objects.parts]]                   # in the CoM frame
+//! kind = "box"                        # "box" (size_m) or "cylinder" (radius_m, height_m, axis z)
+//! center_m = [0, 0, 0]
+//! size_m = [0.04, 0.16, 0.04]
+//!
+//! [task]                              # the post-grasp motion (optional)
+//! object = "bar"                      # which object is carried
+//! dt_secs = 0.05                      # sampling step of the post-grasp path and of H
+//! [[task.waypoints]]                  # ^r x_c(t), joined by minimum-jerk segments
+//! time_secs = 0.0
+//! position_m = [0.5, -0.2, 0.02]
+//! rpy_rad = [0, 0, 0]
+//!
+//! [cost]
+//! delta_m = 0.01                      # delta of seed 000 eq. (2)
+//!
+//! [[grasps]]                          # named grasps ^c x_g (object frame), e.g. the intuitive one
+//! name = "intuitive"
+//! object = "bar"
+//! position_m = [0, 0, 0]
+//! rpy_rad = [3.14159, 0, 0]           # TCP z (approach) down
+//! opening_m = 0.04                    # finger opening when closed on the object
+//! ```
+
+use graspcue_model::cost::CostParams;
+use graspcue_model::panda::{JointVector, Model};
+use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
+use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, Table};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A scenario file that could not be read, parsed or validated.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// TOML syntax or schema error (unknown field, wrong type, missing field); the message
+    /// carries toml's line, column and field.
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    /// A value that parsed but makes no sense.
+    #[error("{path}: {field}: {problem}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        problem: String,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default)]
+    pub robot: RobotSection,
+    pub table: TableSection,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSection>,
+    pub objects: Vec<ObjectSection>,
+    pub task: Option<TaskSection>,
+    #[serde(default)]
+    pub cost: CostSection,
+    #[serde(default)]
+    pub grasps: Vec<GraspSection>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// Slave joint configuration at the start of a trial; default `q_ready`.
+    pub q_start_rad: Option<[f64; 7]>,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TableSection {
+    pub height_m: f64,
+    #[serde(default = "default_table_center")]
+    pub center_xy_m: [f64; 2],
+    #[serde(default = "default_table_size")]
+    pub size_xy_m: [f64; 2],
+}
+
+fn default_table_center() -> [f64; 2] {
+    [0.5, 0.0]
+}
+
+fn default_table_size() -> [f64; 2] {
+    [1.0, 1.4]
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ObstacleSection {
+    Box {
+        name: String,
+        center_m: [f64; 3],
+        half_extents_m: [f64; 3],
+        #[serde(default)]
+        rpy_rad: [f64; 3],
+    },
+    Hull {
+        name: String,
+        points_m: Vec<[f64; 3]>,
+    },
+}
+
+impl ObstacleSection {
+    pub fn name(&self) -> &str {
+        match self {
+            ObstacleSection::Box { name, .. } | ObstacleSection::Hull { name, .. } => name,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSection {
+    pub name: String,
+    pub position_m: [f64; 3],
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+    pub parts: Vec<PartSection>,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum PartSection {
+    Box {
+        #[serde(default)]
+        center_m: [f64; 3],
+        #[serde(default)]
+        rpy_rad: [f64; 3],
+        size_m: [f64; 3],
+    },
+    Cylinder {
+        #[serde(default)]
+        center_m: [f64; 3],
+        #[serde(default)]
+        rpy_rad: [f64; 3],
+        radius_m: f64,
+        height_m: f64,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSection {
+    pub object: String,
+    #[serde(default = "default_dt")]
+    pub dt_secs: f64,
+    pub waypoints: Vec<WaypointSection>,
+}
+
+fn default_dt() -> f64 {
+    0.05
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointSection {
+    pub time_secs: f64,
+    pub position_m: [f64; 3],
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CostSection {
+    #[serde(default = "default_delta")]
+    pub delta_m: f64,
+}
+
+impl Default for CostSection {
+    fn default() -> Self {
+        CostSection {
+            delta_m: default_delta(),
+        }
+    }
+}
+
+fn default_delta() -> f64 {
+    0.01
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSection {
+    pub name: String,
+    pub object: String,
+    pub position_m: [f64; 3],
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+    #[serde(default = "default_opening")]
+    pub opening_m: f64,
+}
+
+fn default_opening() -> f64 {
+    0.04
+}
+
+/// A named grasp `^c x_g`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedGrasp {
+    pub name: String,
+    pub object: usize,
+    pub com_from_grasp: Isometry3<f64>,
+    pub opening_m: f64,
+}
+
+/// The post-grasp task in model values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    pub object: usize,
+    pub dt_secs: f64,
+    pub trajectory: Trajectory,
+}
+
+/// A validated scenario: the source text and its model values.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub path: PathBuf,
+    /// The file's text, exactly as read (logged as metadata and attachment).
+    pub text: String,
+    pub file: ScenarioFile,
+    pub scene: Scene,
+    pub q_start: JointVector,
+    pub task: Option<Task>,
+    pub cost: CostParams,
+    pub grasps: Vec<NamedGrasp>,
+}
+
+/// `R = Rz(y) Ry(p) Rx(r)`.
+pub fn pose_from_rpy(position_m: &[f64; 3], rpy_rad: &[f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(position_m[0], position_m[1], position_m[2]),
+        UnitQuaternion::from_euler_angles(rpy_rad[0], rpy_rad[1], rpy_rad[2]),
+    )
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn err(&self, field: impl Into<String>, problem: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid {
+            path: self.path.to_path_buf(),
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+
+    fn finite(&self, field: &str, v: &[f64]) -> Result<(), ScenarioError> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(field, "must be finite numbers"))
+        }
+    }
+
+    fn positive(&self, field: &str, v: &[f64]) -> Result<(), ScenarioError> {
+        if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+            Ok(())
+        } else {
+            Err(self.err(field, "must be finite and positive"))
+        }
+    }
+}
+
+impl Scenario {
+    /// Read, parse and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_text(path, &text)
+    }
+
+    /// Parse and validate scenario text; `path` names it in errors.
+    pub fn from_text(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let v = Validator { path };
+        let model = Model::panda_with_hand();
+        let q_start = match file.robot.q_start_rad {
+            Some(q) => {
+                v.finite("robot.q_start_rad", &q)?;
+                let q = JointVector::from_column_slice(&q);
+                if !model.within_limits(&q, 0.0) {
+                    return Err(v.err("robot.q_start_rad", "outside the Panda's joint limits"));
+                }
+                q
+            }
+            None => Model::q_ready(),
+        };
+        let t = &file.table;
+        v.finite("table.height_m", &[t.height_m])?;
+        v.finite("table.center_xy_m", &t.center_xy_m)?;
+        v.positive("table.size_xy_m", &t.size_xy_m)?;
+        let mut obstacles = Vec::new();
+        let mut names = std::collections::BTreeSet::new();
+        for (i, o) in file.obstacles.iter().enumerate() {
+            let field = |f: &str| format!("obstacles[{i}].{f}");
+            if !names.insert(o.name().to_string()) {
+                return Err(v.err(field("name"), format!("duplicate obstacle name {:?}", o.name())));
+            }
+            let polytope = match o {
+                ObstacleSection::Box {
+                    center_m,
+                    half_extents_m,
+                    rpy_rad,
+                    ..
+                } => {
+                    v.finite(&field("center_m"), center_m)?;
+                    v.finite(&field("rpy_rad"), rpy_rad)?;
+                    v.positive(&field("half_extents_m"), half_extents_m)?;
+                    Polytope::from_box(&pose_from_rpy(center_m, rpy_rad), &Vector3::from(*half_extents_m))
+                        .map_err(|e| v.err(field("half_extents_m"), e.to_string()))?
+                }
+                ObstacleSection::Hull { points_m, .. } => {
+                    for (k, p) in points_m.iter().enumerate() {
+                        v.finite(&field(&format!("points_m[{k}]")), p)?;
+                    }
+                    let pts: Vec<Point3<f64>> = points_m.iter().map(|p| Point3::from(*p)).collect();
+                    Polytope::from_hull(&pts).map_err(|e| v.err(field("points_m"), e.to_string()))?
+                }
+            };
+            obstacles.push(Obstacle {
+                name: o.name().to_string(),
+                polytope,
+            });
+        }
+        let mut objects = Vec::new();
+        if file.objects.is_empty() {
+            return Err(v.err("objects", "at least one object is needed"));
+        }
+        let mut object_names = std::collections::BTreeSet::new();
+        for (i, o) in file.objects.iter().enumerate() {
+            let field = |f: &str| format!("objects[{i}].{f}");
+            if !object_names.insert(o.name.clone()) {
+                return Err(v.err(field("name"), format!("duplicate object name {:?}", o.name)));
+            }
+            v.finite(&field("position_m"), &o.position_m)?;
+            v.finite(&field("rpy_rad"), &o.rpy_rad)?;
+            if o.parts.is_empty() {
+                return Err(v.err(field("parts"), "an object needs at least one part"));
+            }
+            let mut parts = Vec::new();
+            for (k, p) in o.parts.iter().enumerate() {
+                let pf = |f: &str| format!("objects[{i}].parts[{k}].{f}");
+                parts.push(match p {
+                    PartSection::Box {
+                        center_m,
+                        rpy_rad,
+                        size_m,
+                    } => {
+                        v.finite(&pf("center_m"), center_m)?;
+                        v.finite(&pf("rpy_rad"), rpy_rad)?;
+                        v.positive(&pf("size_m"), size_m)?;
+                        Part::Box {
+                            com_from_part: pose_from_rpy(center_m, rpy_rad),
+                            half_extents_m: Vector3::from(*size_m) * 0.5,
+                        }
+                    }
+                    PartSection::Cylinder {
+                        center_m,
+                        rpy_rad,
+                        radius_m,
+                        height_m,
+                    } => {
+                        v.finite(&pf("center_m"), center_m)?;
+                        v.finite(&pf("rpy_rad"), rpy_rad)?;
+                        v.positive(&pf("radius_m"), &[*radius_m])?;
+                        v.positive(&pf("height_m"), &[*height_m])?;
+                        Part::Cylinder {
+                            com_from_part: pose_from_rpy(center_m, rpy_rad),
+                            radius_m: *radius_m,
+                            half_height_m: height_m / 2.0,
+                        }
+                    }
+                });
+            }
+            objects.push(Object {
+                name: o.name.clone(),
+                world_from_com: pose_from_rpy(&o.position_m, &o.rpy_rad),
+                parts,
+            });
+        }
+        let scene = Scene {
+            table: Table {
+                height_m: t.height_m,
+                center_xy_m: t.center_xy_m,
+                size_xy_m: t.size_xy_m,
+            },
+            obstacles,
+            objects,
+        };
+        let task = match &file.task {
+            None => None,
+            Some(ts) => {
+                let object = scene
+                    .object_index(&ts.object)
+                    .ok_or_else(|| v.err("task.object", format!("no object named {:?}", ts.object)))?;
+                v.positive("task.dt_secs", &[ts.dt_secs])?;
+                let mut wps = Vec::new();
+                for (k, w) in ts.waypoints.iter().enumerate() {
+                    v.finite(&format!("task.waypoints[{k}].time_secs"), &[w.time_secs])?;
+                    v.finite(&format!("task.waypoints[{k}].position_m"), &w.position_m)?;
+                    v.finite(&format!("task.waypoints[{k}].rpy_rad"), &w.rpy_rad)?;
+                    wps.push(Waypoint {
+                        time_secs: w.time_secs,
+                        world_from_com: pose_from_rpy(&w.position_m, &w.rpy_rad),
+                    });
+                }
+                let trajectory = Trajectory::new(wps).map_err(|e| v.err("task.waypoints", e.to_string()))?;
+                Some(Task {
+                    object,
+                    dt_secs: ts.dt_secs,
+                    trajectory,
+                })
+            }
+        };
+        v.positive("cost.delta_m", &[file.cost.delta_m])?;
+        let cost = CostParams {
+            delta_m: file.cost.delta_m,
+            dt_secs: task.as_ref().map(|t| t.dt_secs).unwrap_or(default_dt()),
+        };
+        let mut grasps = Vec::new();
+        for (i, g) in file.grasps.iter().enumerate() {
+            let field = |f: &str| format!("grasps[{i}].{f}");
+            let object = scene
+                .object_index(&g.object)
+                .ok_or_else(|| v.err(field("object"), format!("no object named {:?}", g.object)))?;
+            v.finite(&field("position_m"), &g.position_m)?;
+            v.finite(&field("rpy_rad"), &g.rpy_rad)?;
+            if !(g.opening_m.is_finite() && g.opening_m >= 0.0 && g.opening_m <= graspcue_model::panda::MAX_OPENING_M) {
+                return Err(v.err(field("opening_m"), "must be between 0 and 0.08 m"));
+            }
+            grasps.push(NamedGrasp {
+                name: g.name.clone(),
+                object,
+                com_from_grasp: pose_from_rpy(&g.position_m, &g.rpy_rad),
+                opening_m: g.opening_m,
+            });
+        }
+        Ok(Scenario {
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            file,
+            scene,
+            q_start,
+            task,
+            cost,
+            grasps,
+        })
+    }
+
+    /// The named grasp `name`.
+    pub fn grasp(&self, name: &str) -> Option<&NamedGrasp> {
+        self.grasps.iter().find(|g| g.name == name)
+    }
+}

@@ -1,0 +1,210 @@
+//! The post-grasp collision cost of seed 000 eqs. (1)–(2) and its gradient (eqs. (3)–(4)).
+//!
+//! For body point `p` and obstacle face `h` (outward unit normal `a_h`, offset `b_h`):
+//! `d_hat_h = a_h·p - b_h`; `d_i(p) = sum_h (d_hat_h + |d_hat_h|)` (eq. 1), which is 0 on or
+//! inside the obstacle; `h = sum over body points and obstacles of 1 / (d_i + delta)` (eq. 2),
+//! so `1/delta` is the cost at contact; `H = sum over post-grasp samples of h · dt`.
+//!
+//! Gradient with respect to the grasp `^c x_g`, parametrised as a 6-vector
+//! `ε = [ε_t; ε_r]`: `^c p_g += ε_t`, `^c R_g = exp([ε_r]×) ^c R_g` (translation and small
+//! rotation about the grasp point, both in the object frame). At every sample the TCP then moves
+//! by `dx = R̄_c ε` with `R̄_c = diag(^r R_c, ^r R_c)`, the joints by `dq = J⁺ dx` (eq. 3, the
+//! IK's differential; SPEC reads eq. 4's `J_sᵀ` as this pseudo-inverse), so
+//! `∂h/∂ε = R̄_cᵀ J⁺ᵀ (∂h/∂q)ᵀ` (eq. 4) and `∂H/∂ε = sum_t dt · ∂h/∂ε`.
+//! `∂h/∂q` goes through the body-point Jacobians, accumulated per joint as
+//! `∂h/∂q_j = z_j · sum_{p beyond j} (p - o_j) × ∂h/∂p`.
+//! The base-frame gradient (HG-1's `∂H/∂x`, eq. 6) is `R̄_c(0) ∂H/∂ε`, with the object's
+//! orientation at the first sample.
+
+use crate::panda::{fk, frame_jacobian, Data, FrameId, JointVector, Model, NQ};
+use crate::scene::trajectory::Sample;
+use crate::scene::Polytope;
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+/// Parameters of the cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostParams {
+    /// `delta` of eq. (2), m; `1/delta` is the largest cost of one body point and obstacle.
+    pub delta_m: f64,
+    /// The sampling step `dt` of `H = sum h dt`, s.
+    pub dt_secs: f64,
+}
+
+impl Default for CostParams {
+    fn default() -> Self {
+        CostParams {
+            delta_m: 0.01,
+            dt_secs: 0.05,
+        }
+    }
+}
+
+/// `d_i(p)` of eq. (1) for one obstacle.
+#[inline]
+pub fn seed_distance(obstacle: &Polytope, p: &Vector3<f64>) -> f64 {
+    obstacle.plane_distances(p).map(|d| d + d.abs()).sum()
+}
+
+/// Scratch space for the per-link accumulation of the gradient.
+#[derive(Clone, Debug)]
+struct LinkSums {
+    moment: [Vector3<f64>; NQ + 1],
+    force: [Vector3<f64>; NQ + 1],
+}
+
+/// `h(q)` of eq. (2) at the configuration of the last [`fk`], and optionally `∂h/∂q`.
+/// Also lowers `nearest[i]` to the smallest `d_i` seen for obstacle `i`.
+pub fn configuration_cost(
+    model: &Model,
+    data: &Data,
+    obstacles: &[Polytope],
+    delta_m: f64,
+    gradient_q: Option<&mut JointVector>,
+    nearest: &mut [f64],
+) -> f64 {
+    let want_grad = gradient_q.is_some();
+    let mut sums = LinkSums {
+        moment: [Vector3::zeros(); NQ + 1],
+        force: [Vector3::zeros(); NQ + 1],
+    };
+    let mut h = 0.0;
+    for bp in &model.body_points {
+        let p = data
+            .world_from_link(bp.link)
+            .transform_point(&bp.offset_in_link_m);
+        let mut grad_p = Vector3::zeros();
+        for (i, obs) in obstacles.iter().enumerate() {
+            let mut d = 0.0;
+            let mut dd_dp = Vector3::zeros();
+            for (a, b) in obs.normals.iter().zip(&obs.offsets) {
+                let dh = a.dot(&p) - b;
+                if dh > 0.0 {
+                    d += 2.0 * dh;
+                    if want_grad {
+                        dd_dp += a * 2.0;
+                    }
+                }
+            }
+            if d < nearest[i] {
+                nearest[i] = d;
+            }
+            let inv = 1.0 / (d + delta_m);
+            h += inv;
+            if want_grad {
+                grad_p -= dd_dp * (inv * inv);
+            }
+        }
+        if want_grad {
+            sums.moment[bp.link] += p.cross(&grad_p);
+            sums.force[bp.link] += grad_p;
+        }
+    }
+    if let Some(g) = gradient_q {
+        // Suffix sums over the links a joint moves: ∂h/∂q_j = z_j·(Σ p×g - o_j × Σ g).
+        let mut m = Vector3::zeros();
+        let mut f = Vector3::zeros();
+        for j in (0..NQ).rev() {
+            m += sums.moment[j + 1];
+            f += sums.force[j + 1];
+            let frame = &data.world_from_frame[j];
+            let z = frame.rotation.column(2);
+            g[j] = z.dot(&(m - frame.translation.cross(&f)));
+        }
+    }
+    h
+}
+
+/// The cost of one post-grasp path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathCost {
+    /// `H = sum_t h(t) dt`.
+    pub total: f64,
+    /// `h` at every sample.
+    pub per_sample: Vec<f64>,
+    /// `∂H/∂(^c x_g)`: translation then rotation, object frame (zero if not requested).
+    pub gradient_object: Vector6<f64>,
+    /// The same gradient in the base frame, at the object's first-sample orientation.
+    pub gradient_base: Vector6<f64>,
+    /// The smallest `d_i` of eq. (1) over the path and body points, per obstacle, m.
+    pub nearest_seed_distance_m: Vec<f64>,
+    /// Samples where the TCP Jacobian was rank-deficient (their gradient term is skipped).
+    pub singular_samples: Vec<usize>,
+}
+
+/// `H` (and optionally its gradient) along a solved joint path. `samples[k]` gives the
+/// object pose at `path_q[k]`.
+pub fn path_cost(
+    model: &Model,
+    data: &mut Data,
+    obstacles: &[Polytope],
+    samples: &[Sample],
+    path_q: &[JointVector],
+    params: &CostParams,
+    with_gradient: bool,
+) -> PathCost {
+    let mut nearest = vec![f64::INFINITY; obstacles.len()];
+    let mut per_sample = Vec::with_capacity(path_q.len());
+    let mut grad = Vector6::zeros();
+    let mut singular = Vec::new();
+    let mut total = 0.0;
+    for (k, (q, s)) in path_q.iter().zip(samples).enumerate() {
+        fk(model, data, q);
+        let mut dh_dq = JointVector::zeros();
+        let h = configuration_cost(
+            model,
+            data,
+            obstacles,
+            params.delta_m,
+            with_gradient.then_some(&mut dh_dq),
+            &mut nearest,
+        );
+        per_sample.push(h);
+        total += h * params.dt_secs;
+        if with_gradient {
+            // J⁺ᵀ ∂h/∂qᵀ = (J Jᵀ)⁻¹ J ∂h/∂qᵀ.
+            let jac = frame_jacobian(data, FrameId::Tcp);
+            let jjt: Matrix6<f64> = jac * jac.transpose();
+            match jjt.cholesky() {
+                Some(chol) => {
+                    let z = chol.solve(&(jac * dh_dq));
+                    let r = s.world_from_com.rotation.to_rotation_matrix();
+                    let rt = r.matrix().transpose();
+                    let gt = rt * z.fixed_rows::<3>(0);
+                    let gr = rt * z.fixed_rows::<3>(3);
+                    grad += Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z) * params.dt_secs;
+                }
+                None => singular.push(k),
+            }
+        }
+    }
+    let gradient_base = match samples.first() {
+        Some(s) => {
+            let r = s.world_from_com.rotation.to_rotation_matrix();
+            let gt = r * grad.fixed_rows::<3>(0);
+            let gr = r * grad.fixed_rows::<3>(3);
+            Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z)
+        }
+        None => Vector6::zeros(),
+    };
+    PathCost {
+        total,
+        per_sample,
+        gradient_object: grad,
+        gradient_base,
+        nearest_seed_distance_m: nearest,
+        singular_samples: singular,
+    }
+}
+
+/// Apply the gradient's perturbation `ε` to a grasp: `^c p_g + ε_t`, `exp([ε_r]×) ^c R_g`.
+pub fn perturb_grasp(
+    com_from_grasp: &nalgebra::Isometry3<f64>,
+    epsilon: &Vector6<f64>,
+) -> nalgebra::Isometry3<f64> {
+    let dt = Vector3::new(epsilon[0], epsilon[1], epsilon[2]);
+    let dr = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(epsilon[3], epsilon[4], epsilon[5]));
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::from(com_from_grasp.translation.vector + dt),
+        dr * com_from_grasp.rotation,
+    )
+}
