@@ -40,6 +40,7 @@
 //! | `/trial/events` | `graspcue_msgs/msg/TrialEvent` | per event | volatile | start, retarget, grasp, collision, ik_failure, timeout, success, end |
 //! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | every tick | volatile | one scalar series per topic (e.g. `/series/cost_h`) for plots |
 pub mod cdr;
+pub mod cost_report;
 pub mod dump;
 pub mod error;
 pub mod fields;
@@ -48,6 +49,7 @@ pub mod mcap_read;
 pub mod mcap_write;
 pub mod msgs;
 pub mod robot_state;
+pub mod scenario;
 pub mod schema;
 pub mod topics;
 pub mod urdf;
