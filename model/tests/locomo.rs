@@ -157,7 +157,16 @@ fn spatial_index_pairs_equal_brute_force() {
     let index = PointIndex::new(&cloud.points);
     let all: Vec<usize> = (0..cloud.len()).collect();
     let cos = locomo::cone_cos(1.0);
-    let fast = contact_pairs(&cloud, &index, &all, 0.002, 0.08, cos);
+    // The radius query itself equals a linear scan.
+    let mut found = Vec::new();
+    for p in cloud.points.iter().step_by(17) {
+        index.within(p, 0.03, &mut found);
+        let scan: Vec<usize> = (0..cloud.len())
+            .filter(|&j| (cloud.points[j] - p).norm_squared() <= 0.03 * 0.03)
+            .collect();
+        assert_eq!(found, scan);
+    }
+    let fast = contact_pairs(&cloud, &all, 0.002, 0.08, cos);
     let slow = contact_pairs_brute_force(&cloud, &all, 0.002, 0.08, cos);
     assert!(
         fast.len() > 100,
@@ -165,10 +174,15 @@ fn spatial_index_pairs_equal_brute_force() {
         fast.len()
     );
     assert_eq!(fast, slow);
+    // A wider cone (mu = 2, 63°) takes the opening-sphere branch.
+    assert_eq!(
+        contact_pairs(&cloud, &all, 0.002, 0.08, locomo::cone_cos(2.0)),
+        contact_pairs_brute_force(&cloud, &all, 0.002, 0.08, locomo::cone_cos(2.0))
+    );
     // And a subset of candidates.
     let some: Vec<usize> = (0..cloud.len()).step_by(3).collect();
     assert_eq!(
-        contact_pairs(&cloud, &index, &some, 0.01, 0.05, cos),
+        contact_pairs(&cloud, &some, 0.01, 0.05, cos),
         contact_pairs_brute_force(&cloud, &some, 0.01, 0.05, cos)
     );
 }
@@ -210,9 +224,8 @@ fn raw_candidates_respect_force_closure_collision_and_table() {
     let params = LocomoParams::default();
     let table_z = Some(0.0);
     let raw = generate_raw(&cloud, &gripper, &params, table_z).unwrap();
-    let index = PointIndex::new(&cloud.points);
     let all: Vec<usize> = (0..cloud.len()).collect();
-    let pairs = contact_pairs(&cloud, &index, &all, 0.002, 0.08, locomo::cone_cos(1.0));
+    let pairs = contact_pairs(&cloud, &all, 0.002, 0.08, locomo::cone_cos(1.0));
     assert!(!raw.is_empty());
     // Rejection does something: fewer candidates than pairs × rotations.
     assert!(

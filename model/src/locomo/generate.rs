@@ -59,7 +59,7 @@ pub struct GraspSet {
 }
 
 /// Edge of the cells grouping cloud points for the collision checks.
-const COLLISION_CELL_M: f64 = 0.05;
+const COLLISION_CELL_M: f64 = 0.025;
 
 /// A collision-free hypothesis, compact.
 #[derive(Clone, Copy, Debug)]
