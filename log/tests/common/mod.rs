@@ -337,3 +337,27 @@ pub fn topic_for(d: &Decoded) -> String {
         None => format!("/test/{}", d.type_name().replace('/', "_")),
     }
 }
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("graspcue-log-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Reads `bytes` with the `mcap` crate's strict readers (CRC validation on): every message and
+/// the summary. Panics on any error.
+pub fn strict_read(bytes: &[u8]) -> (Vec<mcap::Message<'static>>, mcap::Summary) {
+    use mcap::read::Options;
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into())
+        .expect("strict reader: header");
+    let msgs: Vec<_> = stream.map(|m| m.expect("strict reader: message")).collect();
+    for r in mcap::read::LinearReader::new(bytes).expect("linear reader") {
+        r.expect("strict reader: record");
+    }
+    let summary = mcap::Summary::read(bytes)
+        .expect("strict reader: summary")
+        .expect("a summary section");
+    (msgs, summary)
+}
