@@ -149,7 +149,7 @@ pub fn project(camera: &DepthCamera, world_point: &Point3<f64>) -> Option<(f64, 
     let p = camera
         .world_from_camera
         .inverse_transform_point(world_point);
-    if !(p.z > 0.0) {
+    if p.z.is_nan() || p.z <= 0.0 {
         return None;
     }
     let k = &camera.intrinsics;
@@ -249,7 +249,7 @@ pub fn capture<R: rand::Rng + ?Sized>(
             }
             let point = origin + dir_w * depth;
             let nn = normal.norm();
-            if !(nn > 0.0) || !point.coords.iter().all(|c| c.is_finite()) {
+            if nn.is_nan() || nn <= 0.0 || !point.coords.iter().all(|c| c.is_finite()) {
                 continue;
             }
             let mut n = normal / nn;

@@ -322,8 +322,10 @@ fn pool_is_distinct_sorted_and_capped() {
 #[test]
 fn finger_pad_contact_moment_option() {
     let cloud = table_box_cloud();
-    let mut params = LocomoParams::default();
-    params.contact_moment = ContactMoment::FingerPad { depth_m: 0.004 };
+    let params = LocomoParams {
+        contact_moment: ContactMoment::FingerPad { depth_m: 0.004 },
+        ..LocomoParams::default()
+    };
     let gripper = ParallelGripper::franka_hand();
     let raw = generate_raw(&cloud, &gripper, &params, Some(0.0)).unwrap();
     assert!(!raw.is_empty());
@@ -592,7 +594,10 @@ fn rerank_with_cost_lowers_costly_grasps() {
 
 /// Two bars of one object (id 1) on a table at z = 0: a vertical bar along y and a horizontal
 /// bar along x joined to its side, 4 cm thick.
-fn h_object() -> (Vec<SceneShape>, [(Vector3<f64>, Vector3<f64>); 2]) {
+/// Centre and half extents of a box.
+type BoxSpec = (Vector3<f64>, Vector3<f64>);
+
+fn h_object() -> (Vec<SceneShape>, [BoxSpec; 2]) {
     let vertical = (Vector3::new(0.0, 0.0, 0.02), Vector3::new(0.02, 0.12, 0.02));
     let horizontal = (Vector3::new(0.1, 0.0, 0.02), Vector3::new(0.08, 0.02, 0.02));
     let shapes = [vertical, horizontal]

@@ -107,7 +107,8 @@ impl ParallelGripper {
     /// The Schunk PG70 of the LoCoMo reference code: palm 0.093 m along the approach axis ×
     /// 0.112 m along the closing axis × 0.08 m; fingers 0.06 m long × 0.016 m thick × 0.03 m
     /// wide; 0.05 m opening; the contact sits at 80 % of the finger length from the palm, and
-    /// the pad is the last 2·(1 − 0.8)·0.06 = 0.024 m of the finger.
+    /// the pad is the last 2·(1 − 0.8)·0.06 = 0.024 m of the finger. The hand frame is taken at
+    /// the back face of the palm (0.141 m behind the TCP).
     pub fn schunk_pg70() -> Self {
         let finger_len = 0.06;
         let contact_ratio = 0.8;

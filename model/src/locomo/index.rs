@@ -55,7 +55,7 @@ impl PointIndex {
         let Some(tree) = &self.tree else {
             return;
         };
-        if !(radius.is_finite() && radius >= 0.0) || !center.coords.iter().all(|v| v.is_finite()) {
+        if !(radius.is_finite() && radius >= 0.0 && center.coords.iter().all(|v| v.is_finite())) {
             return;
         }
         let q = [center.x, center.y, center.z];

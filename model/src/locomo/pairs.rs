@@ -18,22 +18,23 @@ pub fn feature_frame(
 ) -> Option<(Point3<f64>, Rotation3<f64>)> {
     let d = p2 - p1;
     let len = d.norm();
-    if !(len > 1e-12) {
+    if len.is_nan() || len <= 1e-12 {
         return None;
     }
     let x = d / len;
     let eps_dot = 1.0 - 1e-9;
-    let mut z = if x.dot(n1).abs() > eps_dot {
+    let n1 = n1.try_normalize(0.0).unwrap_or(x);
+    let mut z = if x.dot(&n1).abs() > eps_dot {
         if x.dot(&Vector3::z()).abs() < eps_dot {
             x.cross(&Vector3::z())
         } else {
             x.cross(&Vector3::y())
         }
     } else {
-        x.cross(n1)
+        x.cross(&n1)
     };
     let zn = z.norm();
-    if !(zn > 1e-15) {
+    if zn.is_nan() || zn <= 1e-15 {
         return None;
     }
     z /= zn;
@@ -59,7 +60,7 @@ pub fn force_closure(
 ) -> bool {
     let d = p2 - p1;
     let len = d.norm();
-    if !(len > 1e-12) {
+    if len.is_nan() || len <= 1e-12 {
         return false;
     }
     let (l1, l2) = (n1.norm(), n2.norm());
