@@ -7,12 +7,15 @@ use nalgebra::Point3;
 /// A k-d tree over a point set. Queries return indices into the slice it was built from.
 pub struct PointIndex {
     tree: Option<ImmutableKdTree<f64, 3>>,
+    /// The points, kept only when the tree could not be built (queries then scan linearly).
+    fallback: Vec<[f64; 3]>,
     len: usize,
 }
 
 impl PointIndex {
-    /// Builds the tree. Points must be finite (callers validate the cloud first); an empty or
-    /// unbuildable set gives an index that answers every query with nothing.
+    /// Builds the tree. Points must be finite (callers validate the cloud first); an empty set
+    /// or one with a non-finite point gives an index that answers every query with nothing.
+    /// Should the tree fail to build, queries fall back to a linear scan (same answers).
     pub fn new(points: &[Point3<f64>]) -> Self {
         let finite = points
             .iter()
@@ -20,14 +23,22 @@ impl PointIndex {
         if points.is_empty() || !finite || points.len() >= u32::MAX as usize {
             return PointIndex {
                 tree: None,
+                fallback: Vec::new(),
                 len: points.len(),
             };
         }
         let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let tree = ImmutableKdTree::new_from_slice(&entries).ok();
-        PointIndex {
-            tree,
-            len: points.len(),
+        match ImmutableKdTree::new_from_slice(&entries) {
+            Ok(tree) => PointIndex {
+                tree: Some(tree),
+                fallback: Vec::new(),
+                len: points.len(),
+            },
+            Err(_) => PointIndex {
+                tree: None,
+                fallback: entries,
+                len: points.len(),
+            },
         }
     }
 
@@ -49,16 +60,21 @@ impl PointIndex {
     }
 
     /// As [`PointIndex::within`] but in the tree's order (deterministic for a given tree, but
-    /// not sorted); for callers that only count or test membership.
+    /// not sorted; the same for the same point set, so sums over it are reproducible).
     pub fn within_unsorted(&self, center: &Point3<f64>, radius: f64, out: &mut Vec<usize>) {
         out.clear();
-        let Some(tree) = &self.tree else {
-            return;
-        };
         if !(radius.is_finite() && radius >= 0.0 && center.coords.iter().all(|v| v.is_finite())) {
             return;
         }
         let q = [center.x, center.y, center.z];
+        let Some(tree) = &self.tree else {
+            let r2 = radius * radius;
+            out.extend(self.fallback.iter().enumerate().filter_map(|(i, p)| {
+                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                (d2 <= r2).then_some(i)
+            }));
+            return;
+        };
         let found = tree
             .query(&q)
             .within::<SquaredEuclidean<f64>>(radius * radius)
