@@ -12,6 +12,9 @@
 //! attachment CRCs. Nothing here panics or returns an error on bad input; only failing to read
 //! the file at all is an error.
 //!
+//! The file is read into memory whole (logs of a trial are tens of MB); the writer, not the
+//! reader, is the part that must run in constant memory.
+//!
 //! Messages are returned in log-time order (stable: ties keep file order). [`LogContents`]
 //! decodes them to [`Decoded`] by schema name, one result per message, and [`recover`] rewrites
 //! what survived as a valid file.
@@ -677,7 +680,7 @@ pub fn write_contents(
     }
     // Channels without surviving messages are kept too.
     for c in contents.channels.values() {
-        if !ids.contains_key(&c.id) {
+        if let std::collections::hash_map::Entry::Vacant(e) = ids.entry(c.id) {
             let schema = contents.schemas.get(&c.schema_id);
             let raw = RawChannel {
                 topic: c.topic.clone(),
@@ -687,8 +690,7 @@ pub fn write_contents(
                 message_encoding: c.message_encoding.clone(),
                 metadata: c.metadata.clone(),
             };
-            let id = w.add_raw_channel(&raw)?;
-            ids.insert(c.id, id);
+            e.insert(w.add_raw_channel(&raw)?);
         }
     }
     w.finish()

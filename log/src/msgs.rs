@@ -450,6 +450,9 @@ pub mod sensor_msgs {
         }
     }
 
+    /// Positions and normals of a cloud, as returned by [`PointCloud2::points_normals`].
+    pub type PointsNormals = (Vec<[f32; 3]>, Vec<[f32; 3]>);
+
     /// The field names of [`PointCloud2::from_points_normals`], in order, all `float32`.
     pub const XYZ_NORMAL_FIELDS: [&str; 6] = ["x", "y", "z", "normal_x", "normal_y", "normal_z"];
 
@@ -506,7 +509,7 @@ pub mod sensor_msgs {
 
         /// Reads the `float32` fields `x, y, z, normal_x, normal_y, normal_z` of every point,
         /// whatever their offsets and point step (as long as they are `float32`, count 1).
-        pub fn points_normals(&self) -> crate::error::Result<(Vec<[f32; 3]>, Vec<[f32; 3]>)> {
+        pub fn points_normals(&self) -> crate::error::Result<PointsNormals> {
             let bad = |problem: String| LogError::InvalidInput {
                 what: "sensor_msgs/msg/PointCloud2".into(),
                 problem,

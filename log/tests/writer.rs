@@ -72,6 +72,11 @@ fn every_compression_reads_back_strictly_and_robustly() {
         assert_eq!(stats.message_count, 900);
         assert_eq!(stats.chunk_count as usize, s.chunk_indexes.len());
         assert!(s.chunk_indexes.iter().all(|c| c.compression == name));
+        // Message indexes after every chunk, for each of its channels.
+        assert!(s
+            .chunk_indexes
+            .iter()
+            .all(|c| c.message_index_offsets.len() == 3 && c.message_index_length > 0));
         assert_eq!(s.attachment_indexes.len(), 1);
         assert_eq!(s.metadata_indexes.len(), 1);
         for m in &msgs {
@@ -218,8 +223,11 @@ fn dropping_an_unfinished_writer_finishes_the_file() {
 fn a_dead_recorder_leaves_its_completed_chunks_readable() {
     let dir = common::temp_dir("dead");
     let path = dir.join("dead.mcap");
-    let mut opts = WriterOptions::default();
-    opts.chunk_size = 1 << 30; // chunks only close on flush()
+    // Chunks only close on flush().
+    let opts = WriterOptions {
+        chunk_size: 1 << 30,
+        ..Default::default()
+    };
     let mut w = LogWriter::create(&path, &opts).unwrap();
     let first = write_ticks(&mut w, 40, 3);
     w.flush().unwrap(); // checkpoint: closes the chunk
