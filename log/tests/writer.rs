@@ -432,3 +432,72 @@ fn crc32fast_hash(b: &[u8]) -> u32 {
     }
     !crc
 }
+
+/// Same content, same bytes: no wall clock, single-threaded zstd.
+#[test]
+fn files_are_byte_identical_across_runs() {
+    let dir = common::temp_dir("determinism");
+    let write = |name: &str| {
+        let path = dir.join(name);
+        let mut w = LogWriter::create(&path, &WriterOptions::default()).unwrap();
+        w.write_scenario_metadata("s.toml", "k = 2\n").unwrap();
+        w.attach_scenario("s.toml", "k = 2\n").unwrap();
+        write_ticks(&mut w, 400, 8);
+        w.finish().unwrap();
+        std::fs::read(&path).unwrap()
+    };
+    assert_eq!(write("a.mcap"), write("b.mcap"));
+}
+
+#[test]
+fn errors_name_the_file_and_the_problem() {
+    let dir = common::temp_dir("errors");
+    let path = dir.join("no/such/dir/x.mcap");
+    let e = LogWriter::create(&path, &WriterOptions::default()).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("no/such/dir/x.mcap") && text.contains("create"),
+        "{text}"
+    );
+    let e = read_file(dir.join("missing.mcap")).unwrap_err();
+    assert!(e.to_string().contains("missing.mcap"), "{e}");
+
+    // A payload that does not decode names the type, topic and field.
+    let path = dir.join("bad.mcap");
+    let mut w = LogWriter::create(&path, &WriterOptions::default()).unwrap();
+    let id = w
+        .add_raw_channel(&graspcue_log::mcap_write::RawChannel {
+            topic: "/cue".into(),
+            schema_name: Cue::TYPE_NAME.into(),
+            schema_encoding: "ros2msg".into(),
+            schema_data: Cue::DEFINITION.as_bytes().to_vec(),
+            message_encoding: "cdr".into(),
+            metadata: Default::default(),
+        })
+        .unwrap();
+    let mut bytes = Cue {
+        policy: "P7".into(),
+        ..Default::default()
+    }
+    .encode()
+    .unwrap();
+    bytes.truncate(100);
+    w.write_raw(id, 0, 0, &bytes).unwrap();
+    w.finish().unwrap();
+    let c = read_file(&path).unwrap();
+    let (ok, errors) = c.decode_all();
+    assert!(ok.is_empty());
+    let text = errors[0].to_string();
+    assert!(
+        text.contains("graspcue_msgs/msg/Cue")
+            && text.contains("/cue")
+            && text.contains("cue_shaped"),
+        "{text}"
+    );
+    let (dump, _) = dump_to_string(&path).unwrap();
+    assert!(
+        dump.lines()
+            .any(|l| l.starts_with("! /cue 0.000000000 decode error:")),
+        "{dump}"
+    );
+}
