@@ -13,7 +13,11 @@ fn metadata() -> Value {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
 }
 
@@ -63,7 +67,10 @@ fn closure(g: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet<Strin
 fn workspace_dependencies_point_one_way() {
     let g = graph(&metadata());
     let ours = |deps: &BTreeSet<String>| -> BTreeSet<String> {
-        deps.iter().filter(|d| d.starts_with("graspcue")).cloned().collect()
+        deps.iter()
+            .filter(|d| d.starts_with("graspcue"))
+            .cloned()
+            .collect()
     };
     let allowed: BTreeMap<&str, &[&str]> = BTreeMap::from([
         ("graspcue-model", &[][..]),
@@ -73,14 +80,26 @@ fn workspace_dependencies_point_one_way() {
         ("graspcue-analyze", &["graspcue-model", "graspcue-log"][..]),
         (
             "graspcue",
-            &["graspcue-model", "graspcue-log", "graspcue-record", "graspcue-replay", "graspcue-analyze"][..],
+            &[
+                "graspcue-model",
+                "graspcue-log",
+                "graspcue-record",
+                "graspcue-replay",
+                "graspcue-analyze",
+            ][..],
         ),
     ]);
     for (krate, ok) in &allowed {
-        let deps = ours(g.get(*krate).unwrap_or_else(|| panic!("{krate} is in the workspace")));
+        let deps = ours(
+            g.get(*krate)
+                .unwrap_or_else(|| panic!("{krate} is in the workspace")),
+        );
         let ok: BTreeSet<String> = ok.iter().map(|s| s.to_string()).collect();
         let bad: Vec<_> = deps.difference(&ok).collect();
-        assert!(bad.is_empty(), "{krate} depends on {bad:?}, against the rule");
+        assert!(
+            bad.is_empty(),
+            "{krate} depends on {bad:?}, against the rule"
+        );
     }
     assert!(!closure(&g, "graspcue-replay").contains("graspcue-record"));
 }
@@ -90,8 +109,17 @@ fn model_pulls_in_no_io_crates() {
     let g = graph(&metadata());
     let all = closure(&g, "graspcue-model");
     let forbidden = [
-        "mcap", "serde", "serde_json", "toml", "clap", "polars", "rerun", "re_sdk", "plotters",
-        "zstd", "lz4",
+        "mcap",
+        "serde",
+        "serde_json",
+        "toml",
+        "clap",
+        "polars",
+        "rerun",
+        "re_sdk",
+        "plotters",
+        "zstd",
+        "lz4",
     ];
     let found: Vec<_> = forbidden.iter().filter(|f| all.contains(**f)).collect();
     assert!(found.is_empty(), "graspcue-model pulls in {found:?}");

@@ -16,14 +16,24 @@ fn graspcue(args: &[&str]) -> (i32, String, String) {
 }
 
 fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]
 fn robot_json_has_the_documented_fields() {
     let q = "0,-0.7853981633974483,0,-2.356194490192345,0,1.5707963267948966,0.7853981633974483";
     let (code, out, err) = graspcue(&[
-        "robot", "--q", q, "--qd", "0.1,-0.2,0.3,0.1,-0.1,0.2,0.3", "--qdd", "1,0,-1,0.5,0,0,2",
+        "robot",
+        "--q",
+        q,
+        "--qd",
+        "0.1,-0.2,0.3,0.1,-0.1,0.2,0.3",
+        "--qdd",
+        "1,0,-1,0.5,0,0,2",
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -44,14 +54,23 @@ fn robot_json_has_the_documented_fields() {
     let jac = v["jacobian"].as_array().unwrap();
     assert_eq!(jac.len(), 6);
     assert!(jac.iter().all(|r| r.as_array().unwrap().len() == 7));
-    let m: Vec<Vec<f64>> = v["mass_matrix"].as_array().unwrap().iter().map(vec_of).collect();
+    let m: Vec<Vec<f64>> = v["mass_matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(vec_of)
+        .collect();
     assert_eq!(m.len(), 7);
     for name in ["coriolis", "gravity", "rnea", "friction"] {
         assert_eq!(vec_of(&v[name]).len(), 7, "{name}");
     }
     // rnea = M qdd + coriolis + gravity, from the printed numbers alone.
     let qdd = [1.0, 0.0, -1.0, 0.5, 0.0, 0.0, 2.0];
-    let (c, g, tau) = (vec_of(&v["coriolis"]), vec_of(&v["gravity"]), vec_of(&v["rnea"]));
+    let (c, g, tau) = (
+        vec_of(&v["coriolis"]),
+        vec_of(&v["gravity"]),
+        vec_of(&v["rnea"]),
+    );
     for i in 0..7 {
         let mq: f64 = (0..7).map(|j| m[i][j] * qdd[j]).sum();
         assert!((tau[i] - (mq + c[i] + g[i])).abs() < 1e-9, "joint {i}");
@@ -67,7 +86,15 @@ fn robot_json_has_the_documented_fields() {
 fn robot_text_output_names_every_section() {
     let (code, out, _) = graspcue(&["robot", "--q", "0,0,0,-1.5,0,1.5,0"]);
     assert_eq!(code, 0);
-    for section in ["TCP", "Jacobian", "Mass matrix", "coriolis", "gravity", "rnea", "friction"] {
+    for section in [
+        "TCP",
+        "Jacobian",
+        "Mass matrix",
+        "coriolis",
+        "gravity",
+        "rnea",
+        "friction",
+    ] {
         assert!(out.contains(section), "missing {section}");
     }
     assert!(!out.contains("-0.00000 "), "no negative zeros");

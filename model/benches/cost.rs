@@ -1,0 +1,105 @@
+//! The collision cost of seed 000 eqs. (1)–(2) and its gradient, for one grasp over a 50-sample
+//! post-grasp path with the model's body points (16) and two box obstacles. Target: H +
+//! gradient ≤ 50 µs (seed 000 needed 0.2 s per update; this is what lets HG-1 run at 1 kHz).
+//! `path_ik/50` (re-solving the warm-started post-grasp IK for a new grasp) is measured in the
+//! same run: HG-1 needs it whenever the grasp the hand would make changes.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use graspcue_model::cost::{path_cost, CostParams};
+use graspcue_model::panda::{Data, IkOptions, Model};
+use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathOptions};
+use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
+use graspcue_model::scene::Polytope;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let wp = |t: f64, x: f64, y: f64, z: f64| Waypoint {
+        time_secs: t,
+        world_from_com: Isometry3::translation(x, y, z),
+    };
+    let traj = Trajectory::new(vec![
+        wp(0.0, 0.5, -0.25, 0.02),
+        wp(1.0, 0.5, -0.25, 0.08),
+        wp(2.45, 0.5, 0.15, 0.08),
+    ])
+    .unwrap();
+    let samples = traj.sample(0.05).unwrap();
+    assert_eq!(samples.len(), 50);
+    let obstacles = vec![
+        Polytope::from_box(
+            &Isometry3::translation(0.5, 0.30, 0.15),
+            &Vector3::new(0.15, 0.03, 0.15),
+        )
+        .unwrap(),
+        Polytope::from_box(
+            &Isometry3::translation(0.25, -0.35, 0.1),
+            &Vector3::new(0.05, 0.05, 0.1),
+        )
+        .unwrap(),
+    ];
+    let grasp = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, std::f64::consts::FRAC_PI_2),
+    );
+    let path = post_grasp_path(
+        &model,
+        &mut data,
+        &samples,
+        &grasp,
+        &Model::q_ready(),
+        &PathOptions::default(),
+    );
+    assert!(path.reachable());
+    let params = CostParams::default();
+    c.bench_function("cost/H/50_samples", |b| {
+        b.iter(|| {
+            path_cost(
+                &model,
+                &mut data,
+                black_box(&obstacles),
+                &samples,
+                black_box(&path.q),
+                &params,
+                false,
+            )
+            .total
+        })
+    });
+    c.bench_function("cost/H+gradient/50_samples", |b| {
+        b.iter(|| {
+            path_cost(
+                &model,
+                &mut data,
+                black_box(&obstacles),
+                &samples,
+                black_box(&path.q),
+                &params,
+                true,
+            )
+            .gradient_object
+        })
+    });
+    let shifted = Isometry3::from_parts(Translation3::new(0.002, -0.001, 0.0), grasp.rotation);
+    let options = IkOptions {
+        restarts: 0,
+        ..IkOptions::default()
+    };
+    c.bench_function("path_ik/50_samples_warm", |b| {
+        b.iter(|| {
+            continue_path(
+                &model,
+                &mut data,
+                &samples,
+                black_box(&shifted),
+                &path.q,
+                &options,
+            )
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
