@@ -4,17 +4,21 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use graspcue_log::robot_state::RobotState;
-use graspcue_model::panda::{JointVector, Model, NQ};
 use graspcue_log::cost_report;
+use graspcue_log::robot_state::RobotState;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
+use graspcue_model::panda::{JointVector, Model, NQ};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "graspcue", version, about = "Haptic-guided shared-control grasping: simulate, record, replay, analyze")]
+#[command(
+    name = "graspcue",
+    version,
+    about = "Haptic-guided shared-control grasping: simulate, record, replay, analyze"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -110,7 +114,10 @@ fn parse_joints(flag: &str, text: &str) -> Result<JointVector, UsageError> {
             UsageError(format!("--{flag}: value {} ({p:?}) is not a number", i + 1))
         })?;
         if !x.is_finite() {
-            return Err(UsageError(format!("--{flag}: value {} ({p}) is not finite", i + 1)));
+            return Err(UsageError(format!(
+                "--{flag}: value {} ({p}) is not finite",
+                i + 1
+            )));
         }
         v[i] = x;
     }
@@ -131,12 +138,19 @@ fn parse_grasp(text: &str) -> Result<Isometry3<f64>, UsageError> {
             .parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| UsageError(format!("--grasp: value {} ({p:?}) is not a finite number", i + 1)))?;
+            .ok_or_else(|| {
+                UsageError(format!(
+                    "--grasp: value {} ({p:?}) is not a finite number",
+                    i + 1
+                ))
+            })?;
     }
     let q = Quaternion::new(v[6], v[3], v[4], v[5]);
     let norm = q.norm();
     if (norm - 1.0).abs() > 1e-3 {
-        return Err(UsageError(format!("--grasp: quaternion norm is {norm:.6}, expected 1")));
+        return Err(UsageError(format!(
+            "--grasp: quaternion norm is {norm:.6}, expected 1"
+        )));
     }
     Ok(Isometry3::from_parts(
         Translation3::new(v[0], v[1], v[2]),
@@ -144,18 +158,30 @@ fn parse_grasp(text: &str) -> Result<Isometry3<f64>, UsageError> {
     ))
 }
 
-fn cost(scenario_path: &Path, grasp: &str, object: Option<&str>, opening: f64, json: bool) -> Result<()> {
+fn cost(
+    scenario_path: &Path,
+    grasp: &str,
+    object: Option<&str>,
+    opening: f64,
+    json: bool,
+) -> Result<()> {
     let com_from_grasp = parse_grasp(grasp)?;
     if !(0.0..=graspcue_model::panda::MAX_OPENING_M).contains(&opening) {
         return Err(UsageError(format!("--opening: {opening} m is outside 0..0.08 m")).into());
     }
     let scenario = Scenario::load(scenario_path)?;
     let task = scenario.task.as_ref().ok_or_else(|| {
-        UsageError(format!("{}: the scenario has no [task], so a grasp has no post-grasp motion", scenario_path.display()))
+        UsageError(format!(
+            "{}: the scenario has no [task], so a grasp has no post-grasp motion",
+            scenario_path.display()
+        ))
     })?;
     if let Some(name) = object {
         let idx = scenario.scene.object_index(name).ok_or_else(|| {
-            UsageError(format!("--object: {}: no object named {name:?}", scenario_path.display()))
+            UsageError(format!(
+                "--object: {}: no object named {name:?}",
+                scenario_path.display()
+            ))
         })?;
         if idx != task.object {
             return Err(UsageError(format!(
@@ -173,8 +199,24 @@ fn cost(scenario_path: &Path, grasp: &str, object: Option<&str>, opening: f64, j
         trajectory: &task.trajectory,
         dt_secs: task.dt_secs,
     };
-    let eval = evaluate_grasp(&model, &mut data, &scenario.scene, &motion, &com_from_grasp, opening, &scenario.cost, &scenario.q_start)?;
-    let report = cost_report::cost_json(&scenario.file.name, &scenario.scene, task.object, &com_from_grasp, &eval, task.dt_secs);
+    let eval = evaluate_grasp(
+        &model,
+        &mut data,
+        &scenario.scene,
+        &motion,
+        &com_from_grasp,
+        opening,
+        &scenario.cost,
+        &scenario.q_start,
+    )?;
+    let report = cost_report::cost_json(
+        &scenario.file.name,
+        &scenario.scene,
+        task.object,
+        &com_from_grasp,
+        &eval,
+        task.dt_secs,
+    );
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -187,8 +229,14 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Robot { q, qd, qdd, json } => {
             let q = parse_joints("q", &q)?;
-            let qd = qd.map(|s| parse_joints("qd", &s)).transpose()?.unwrap_or_default();
-            let qdd = qdd.map(|s| parse_joints("qdd", &s)).transpose()?.unwrap_or_default();
+            let qd = qd
+                .map(|s| parse_joints("qd", &s))
+                .transpose()?
+                .unwrap_or_default();
+            let qdd = qdd
+                .map(|s| parse_joints("qdd", &s))
+                .transpose()?
+                .unwrap_or_default();
             let state = RobotState::compute(&Model::panda_with_hand(), &q, &qd, &qdd);
             if json {
                 println!("{}", state.to_json());

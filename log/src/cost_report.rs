@@ -70,7 +70,9 @@ pub fn cost_json(
         .collect();
     let collision = match &eval.contact.first {
         None => Value::Null,
-        Some(c) => json!({"time_secs": c.time_secs, "link": c.link, "obstacle": c.obstacle, "depth": c.depth_m}),
+        Some(c) => {
+            json!({"time_secs": c.time_secs, "link": c.link, "obstacle": c.obstacle, "depth": c.depth_m})
+        }
     };
     json!({
         "scenario": scenario,
@@ -92,15 +94,40 @@ pub fn cost_json(
 /// The report as text.
 pub fn cost_text(v: &Value) -> String {
     let mut s = String::new();
-    let f = |x: &Value| x.as_f64().map(|x| format!("{x:.6}")).unwrap_or_else(|| x.to_string());
+    let f = |x: &Value| {
+        x.as_f64()
+            .map(|x| format!("{x:.6}"))
+            .unwrap_or_else(|| x.to_string())
+    };
     let vec = |x: &Value| {
         x.as_array()
-            .map(|a| a.iter().map(|e| format!("{:>11}", f(e))).collect::<Vec<_>>().join(" "))
+            .map(|a| {
+                a.iter()
+                    .map(|e| format!("{:>11}", f(e)))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
             .unwrap_or_default()
     };
-    let _ = writeln!(s, "scenario {}  object {}", v["scenario"].as_str().unwrap_or(""), v["object"].as_str().unwrap_or(""));
-    let _ = writeln!(s, "grasp ^c x_g    position {}  quaternion_xyzw {}", vec(&v["grasp_object"]["position"]), vec(&v["grasp_object"]["quaternion_xyzw"]));
-    let _ = writeln!(s, "H               {}   ({} samples, dt {} s)", f(&v["H"]), v["samples"], f(&v["dt_secs"]));
+    let _ = writeln!(
+        s,
+        "scenario {}  object {}",
+        v["scenario"].as_str().unwrap_or(""),
+        v["object"].as_str().unwrap_or("")
+    );
+    let _ = writeln!(
+        s,
+        "grasp ^c x_g    position {}  quaternion_xyzw {}",
+        vec(&v["grasp_object"]["position"]),
+        vec(&v["grasp_object"]["quaternion_xyzw"])
+    );
+    let _ = writeln!(
+        s,
+        "H               {}   ({} samples, dt {} s)",
+        f(&v["H"]),
+        v["samples"],
+        f(&v["dt_secs"])
+    );
     let _ = writeln!(s, "gradient object {}", vec(&v["gradient_object"]));
     let _ = writeln!(s, "gradient base   {}", vec(&v["gradient_base"]));
     for n in v["nearest"].as_array().into_iter().flatten() {

@@ -137,9 +137,17 @@ impl RobotState {
         let _ = writeln!(s, "qdd      [rad/s²]  {}", vec(&self.qdd));
         let _ = writeln!(s, "\nTCP (panda_hand_tcp in panda_link0)");
         let _ = writeln!(s, "  position [m]        {}", vec(&self.tcp.position));
-        let _ = writeln!(s, "  quaternion xyzw     {}", vec(&self.tcp.quaternion_xyzw));
+        let _ = writeln!(
+            s,
+            "  quaternion xyzw     {}",
+            vec(&self.tcp.quaternion_xyzw)
+        );
         for (i, row) in self.tcp.rotation.iter().enumerate() {
-            let label = if i == 0 { "  rotation           " } else { "                     " };
+            let label = if i == 0 {
+                "  rotation           "
+            } else {
+                "                     "
+            };
             let _ = writeln!(s, "{label}{}", vec(row));
         }
         let _ = writeln!(s, "\nFrames (position [m], quaternion xyzw)");
@@ -152,7 +160,10 @@ impl RobotState {
                 vec(&f.quaternion_xyzw)
             );
         }
-        let _ = writeln!(s, "\nTCP Jacobian (6×7, base frame; rows vx vy vz wx wy wz)");
+        let _ = writeln!(
+            s,
+            "\nTCP Jacobian (6×7, base frame; rows vx vy vz wx wy wz)"
+        );
         for row in &self.jacobian {
             let _ = writeln!(s, "  {}", vec(row));
         }

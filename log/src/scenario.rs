@@ -349,7 +349,10 @@ impl Scenario {
         for (i, o) in file.obstacles.iter().enumerate() {
             let field = |f: &str| format!("obstacles[{i}].{f}");
             if !names.insert(o.name().to_string()) {
-                return Err(v.err(field("name"), format!("duplicate obstacle name {:?}", o.name())));
+                return Err(v.err(
+                    field("name"),
+                    format!("duplicate obstacle name {:?}", o.name()),
+                ));
             }
             let polytope = match o {
                 ObstacleSection::Box {
@@ -361,15 +364,19 @@ impl Scenario {
                     v.finite(&field("center_m"), center_m)?;
                     v.finite(&field("rpy_rad"), rpy_rad)?;
                     v.positive(&field("half_extents_m"), half_extents_m)?;
-                    Polytope::from_box(&pose_from_rpy(center_m, rpy_rad), &Vector3::from(*half_extents_m))
-                        .map_err(|e| v.err(field("half_extents_m"), e.to_string()))?
+                    Polytope::from_box(
+                        &pose_from_rpy(center_m, rpy_rad),
+                        &Vector3::from(*half_extents_m),
+                    )
+                    .map_err(|e| v.err(field("half_extents_m"), e.to_string()))?
                 }
                 ObstacleSection::Hull { points_m, .. } => {
                     for (k, p) in points_m.iter().enumerate() {
                         v.finite(&field(&format!("points_m[{k}]")), p)?;
                     }
                     let pts: Vec<Point3<f64>> = points_m.iter().map(|p| Point3::from(*p)).collect();
-                    Polytope::from_hull(&pts).map_err(|e| v.err(field("points_m"), e.to_string()))?
+                    Polytope::from_hull(&pts)
+                        .map_err(|e| v.err(field("points_m"), e.to_string()))?
                 }
             };
             obstacles.push(Obstacle {
@@ -445,9 +452,9 @@ impl Scenario {
         let task = match &file.task {
             None => None,
             Some(ts) => {
-                let object = scene
-                    .object_index(&ts.object)
-                    .ok_or_else(|| v.err("task.object", format!("no object named {:?}", ts.object)))?;
+                let object = scene.object_index(&ts.object).ok_or_else(|| {
+                    v.err("task.object", format!("no object named {:?}", ts.object))
+                })?;
                 v.positive("task.dt_secs", &[ts.dt_secs])?;
                 let mut wps = Vec::new();
                 for (k, w) in ts.waypoints.iter().enumerate() {
@@ -459,7 +466,8 @@ impl Scenario {
                         world_from_com: pose_from_rpy(&w.position_m, &w.rpy_rad),
                     });
                 }
-                let trajectory = Trajectory::new(wps).map_err(|e| v.err("task.waypoints", e.to_string()))?;
+                let trajectory =
+                    Trajectory::new(wps).map_err(|e| v.err("task.waypoints", e.to_string()))?;
                 Some(Task {
                     object,
                     dt_secs: ts.dt_secs,
@@ -480,7 +488,10 @@ impl Scenario {
                 .ok_or_else(|| v.err(field("object"), format!("no object named {:?}", g.object)))?;
             v.finite(&field("position_m"), &g.position_m)?;
             v.finite(&field("rpy_rad"), &g.rpy_rad)?;
-            if !(g.opening_m.is_finite() && g.opening_m >= 0.0 && g.opening_m <= graspcue_model::panda::MAX_OPENING_M) {
+            if !(g.opening_m.is_finite()
+                && g.opening_m >= 0.0
+                && g.opening_m <= graspcue_model::panda::MAX_OPENING_M)
+            {
                 return Err(v.err(field("opening_m"), "must be between 0 and 0.08 m"));
             }
             grasps.push(NamedGrasp {

@@ -9,7 +9,9 @@
 //! hand as boxes; inertials are the identified parameters (link 7 without the hand, which has
 //! its own link). The committed `datasets/robots/panda.urdf` is this function's output.
 
-use graspcue_model::panda::{finger_inertial, palm_inertial, Inertial, Model, FINGER_JOINT_Z_M, NQ};
+use graspcue_model::panda::{
+    finger_inertial, palm_inertial, Inertial, Model, FINGER_JOINT_Z_M, NQ,
+};
 use graspcue_model::se3::Transform;
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write;
@@ -41,7 +43,16 @@ pub fn panda_urdf(model: &Model) -> String {
             model.links[i - 1]
         };
         write_inertial(w, &inertial);
-        capsules(w, model, i, if i % 2 == 0 { "panda_dark" } else { "panda_white" });
+        capsules(
+            w,
+            model,
+            i,
+            if i % 2 == 0 {
+                "panda_dark"
+            } else {
+                "panda_white"
+            },
+        );
         link_close(w);
         let row = model.dh[i - 1];
         let (sa, ca) = row.alpha_prev_rad.sin_cos();
@@ -69,7 +80,13 @@ pub fn panda_urdf(model: &Model) -> String {
     }
     link_open(w, "panda_link8");
     link_close(w);
-    fixed_joint(w, "panda_joint8", "panda_link7", "panda_link8", &model.link7_from_flange);
+    fixed_joint(
+        w,
+        "panda_joint8",
+        "panda_link7",
+        "panda_link8",
+        &model.link7_from_flange,
+    );
     link_open(w, "panda_hand");
     if model.hand.is_some() {
         // The palm alone: the fingers have links of their own.
@@ -79,23 +96,51 @@ pub fn panda_urdf(model: &Model) -> String {
         box_geometry(w, &b.center_m, &(b.half_extents_m * 2.0), "panda_white");
     }
     link_close(w);
-    fixed_joint(w, "panda_hand_joint", "panda_link8", "panda_hand", &model.flange_from_hand);
+    fixed_joint(
+        w,
+        "panda_hand_joint",
+        "panda_link8",
+        "panda_hand",
+        &model.flange_from_hand,
+    );
     link_open(w, "panda_hand_tcp");
     link_close(w);
-    fixed_joint(w, "panda_hand_tcp_joint", "panda_hand", "panda_hand_tcp", &model.hand_from_tcp);
+    fixed_joint(
+        w,
+        "panda_hand_tcp_joint",
+        "panda_hand",
+        "panda_hand_tcp",
+        &model.hand_from_tcp,
+    );
     for (side, sign, mimic) in [("left", 1.0, false), ("right", -1.0, true)] {
         let name = format!("panda_{side}finger");
         link_open(w, &name);
         let finger = finger_inertial(sign);
         write_inertial(w, &finger);
-        box_geometry(w, &finger.com_m, &Vector3::new(0.02, 0.02, 0.054), "panda_dark");
+        box_geometry(
+            w,
+            &finger.com_m,
+            &Vector3::new(0.02, 0.02, 0.054),
+            "panda_dark",
+        );
         link_close(w);
-        let _ = writeln!(w, r#"  <joint name="panda_finger_joint{}" type="prismatic">"#, if mimic { 2 } else { 1 });
+        let _ = writeln!(
+            w,
+            r#"  <joint name="panda_finger_joint{}" type="prismatic">"#,
+            if mimic { 2 } else { 1 }
+        );
         let _ = writeln!(w, r#"    <parent link="panda_hand"/>"#);
         let _ = writeln!(w, r#"    <child link="{name}"/>"#);
-        let _ = writeln!(w, r#"    <origin xyz="0 0 {}" rpy="0 0 0"/>"#, f(FINGER_JOINT_Z_M));
+        let _ = writeln!(
+            w,
+            r#"    <origin xyz="0 0 {}" rpy="0 0 0"/>"#,
+            f(FINGER_JOINT_Z_M)
+        );
         let _ = writeln!(w, r#"    <axis xyz="0 {} 0"/>"#, f(sign));
-        let _ = writeln!(w, r#"    <limit lower="0" upper="0.04" effort="100" velocity="0.2"/>"#);
+        let _ = writeln!(
+            w,
+            r#"    <limit lower="0" upper="0.04" effort="100" velocity="0.2"/>"#
+        );
         if mimic {
             let _ = writeln!(w, r#"    <mimic joint="panda_finger_joint1"/>"#);
         }
@@ -269,4 +314,3 @@ fn box_geometry(w: &mut String, center: &Vector3<f64>, size: &Vector3<f64>, mate
         let _ = writeln!(w, "    </{tag}>");
     }
 }
-

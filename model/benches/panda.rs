@@ -40,9 +40,19 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("dynamics/rnea", |b| {
-        b.iter(|| rnea(&model, &mut data, black_box(&q), black_box(&qd), black_box(&qdd)))
+        b.iter(|| {
+            rnea(
+                &model,
+                &mut data,
+                black_box(&q),
+                black_box(&qd),
+                black_box(&qdd),
+            )
+        })
     });
-    c.bench_function("dynamics/crba", |b| b.iter(|| crba(&model, &mut data, black_box(&q))));
+    c.bench_function("dynamics/crba", |b| {
+        b.iter(|| crba(&model, &mut data, black_box(&q)))
+    });
 
     fk(&model, &mut data, &q);
     let start = data.world_from(FrameId::Tcp).to_isometry();
@@ -55,7 +65,15 @@ fn bench(c: &mut Criterion) {
         ..IkOptions::default()
     };
     c.bench_function("ik/warm_start_5mm", |b| {
-        b.iter(|| ik(&model, &mut data, black_box(&target), black_box(&q), &options))
+        b.iter(|| {
+            ik(
+                &model,
+                &mut data,
+                black_box(&target),
+                black_box(&q),
+                &options,
+            )
+        })
     });
 }
 

@@ -49,7 +49,11 @@ impl ContactReport {
 /// point along -z.
 fn lowest_point_z(vol: &Volume, pose: &Isometry3<f64>) -> f64 {
     let down = pose.inverse_transform_vector(&-Vector3::z());
-    let support = vol.shape.as_ref().as_support_map().map(|s| pose * s.local_support_point(&down));
+    let support = vol
+        .shape
+        .as_ref()
+        .as_support_map()
+        .map(|s| pose * s.local_support_point(&down));
     support.map(|p| p.z).unwrap_or(f64::INFINITY)
 }
 
@@ -135,7 +139,9 @@ pub fn check_path(
     for (k, q) in path_q.iter().enumerate() {
         fk(model, data, q);
         let world_from_hand = data.world_from(crate::panda::FrameId::Hand).to_isometry();
-        let world_from_link: Vec<Isometry3<f64>> = (0..=7).map(|l| data.world_from_link(l).to_isometry()).collect();
+        let world_from_link: Vec<Isometry3<f64>> = (0..=7)
+            .map(|l| data.world_from_link(l).to_isometry())
+            .collect();
         let com = world_from_com.get(k).copied().unwrap_or_default();
         let time = times_secs.get(k).copied().unwrap_or(0.0);
         let mut deepest_here: Option<Contact> = None;
@@ -153,17 +159,28 @@ pub fn check_path(
             let pose = frame * vol.local;
             for (i, (name, poly)) in obstacles.iter().enumerate() {
                 let Some(poly) = poly else { continue };
-                let dist = query::distance(&pose, vol.shape.as_ref(), &Isometry3::identity(), poly as &dyn Shape)
-                    .unwrap_or(f64::INFINITY);
+                let dist = query::distance(
+                    &pose,
+                    vol.shape.as_ref(),
+                    &Isometry3::identity(),
+                    poly as &dyn Shape,
+                )
+                .unwrap_or(f64::INFINITY);
                 if dist < report.nearest_m[i] {
                     report.nearest_m[i] = dist.max(0.0);
                 }
                 if dist <= 0.0 {
-                    let depth = query::contact(&pose, vol.shape.as_ref(), &Isometry3::identity(), poly as &dyn Shape, 0.0)
-                        .ok()
-                        .flatten()
-                        .map(|c| (-c.dist).max(0.0))
-                        .unwrap_or(0.0);
+                    let depth = query::contact(
+                        &pose,
+                        vol.shape.as_ref(),
+                        &Isometry3::identity(),
+                        poly as &dyn Shape,
+                        0.0,
+                    )
+                    .ok()
+                    .flatten()
+                    .map(|c| (-c.dist).max(0.0))
+                    .unwrap_or(0.0);
                     note(Contact {
                         sample: k,
                         time_secs: time,
@@ -191,7 +208,11 @@ pub fn check_path(
             if report.first.is_none() {
                 report.first = Some(c.clone());
             }
-            if report.deepest.as_ref().is_none_or(|d| c.depth_m > d.depth_m) {
+            if report
+                .deepest
+                .as_ref()
+                .is_none_or(|d| c.depth_m > d.depth_m)
+            {
                 report.deepest = Some(c);
             }
         }

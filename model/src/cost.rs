@@ -202,7 +202,9 @@ pub fn perturb_grasp(
     epsilon: &Vector6<f64>,
 ) -> nalgebra::Isometry3<f64> {
     let dt = Vector3::new(epsilon[0], epsilon[1], epsilon[2]);
-    let dr = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(epsilon[3], epsilon[4], epsilon[5]));
+    let dr = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(
+        epsilon[3], epsilon[4], epsilon[5],
+    ));
     nalgebra::Isometry3::from_parts(
         nalgebra::Translation3::from(com_from_grasp.translation.vector + dt),
         dr * com_from_grasp.rotation,

@@ -43,7 +43,14 @@ pub fn evaluate_grasp(
     q_warm: &JointVector,
 ) -> Result<GraspEvaluation, SceneError> {
     let samples = task.trajectory.sample(task.dt_secs)?;
-    let path = post_grasp_path(model, data, &samples, com_from_grasp, q_warm, &PathOptions::default());
+    let path = post_grasp_path(
+        model,
+        data,
+        &samples,
+        com_from_grasp,
+        q_warm,
+        &PathOptions::default(),
+    );
     let polytopes: Vec<Polytope> = scene.obstacles.iter().map(|o| o.polytope.clone()).collect();
     let cost = path_cost(model, data, &polytopes, &samples, &path.q, cost, true);
     let coms: Vec<Isometry3<f64>> = samples.iter().map(|s| s.world_from_com).collect();

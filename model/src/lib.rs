@@ -22,11 +22,11 @@
 //! - [`camera`]: the simulated RGB-D camera.
 
 pub mod camera;
-pub mod locomo;
-pub mod panda;
-pub mod se3;
 pub mod contact;
 pub mod cost;
+pub mod evaluate;
+pub mod locomo;
+pub mod panda;
 pub mod post_grasp;
 pub mod scene;
-pub mod evaluate;
+pub mod se3;

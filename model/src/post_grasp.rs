@@ -147,7 +147,13 @@ pub fn continue_path(
         .iter()
         .zip(nominal)
         .map(|(s, q0)| {
-            let r = ik(model, data, &(s.world_from_com * com_from_grasp), q0, options);
+            let r = ik(
+                model,
+                data,
+                &(s.world_from_com * com_from_grasp),
+                q0,
+                options,
+            );
             (r.q, r.status)
         })
         .collect()

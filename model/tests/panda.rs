@@ -43,7 +43,11 @@ fn check_pose(case: &Pose) {
         expect
     );
     if let Some(r) = case.rotation {
-        assert!((tcp.rotation - r).abs().max() <= 1e-4, "R = {}", tcp.rotation);
+        assert!(
+            (tcp.rotation - r).abs().max() <= 1e-4,
+            "R = {}",
+            tcp.rotation
+        );
     }
     if let Some(f) = case.flange_m {
         let flange = data.world_from(FrameId::Flange).translation;
@@ -63,7 +67,15 @@ fn sanity_poses_of_panda_md() {
             flange_m: Some([0.088, 0.0, 0.926]),
         },
         Pose {
-            q: [0.0, -PI / 4.0, 0.0, -3.0 * PI / 4.0, 0.0, PI / 2.0, PI / 4.0],
+            q: [
+                0.0,
+                -PI / 4.0,
+                0.0,
+                -3.0 * PI / 4.0,
+                0.0,
+                PI / 2.0,
+                PI / 4.0,
+            ],
             tcp_m: [0.3069, 0.0, 0.4869],
             rotation: Some(Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0))),
             flange_m: None,
@@ -75,7 +87,11 @@ fn sanity_poses_of_panda_md() {
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
     fk(&model, &mut data, &JointVector::zeros());
-    let z_tool = data.world_from(FrameId::Tcp).rotation.column(2).into_owned();
+    let z_tool = data
+        .world_from(FrameId::Tcp)
+        .rotation
+        .column(2)
+        .into_owned();
     assert!((z_tool - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9);
 }
 
@@ -85,7 +101,12 @@ fn jacobian_matches_central_differences() {
     let mut data = Data::new(&model);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let h = 1e-6;
-    let frames = [FrameId::Link(3), FrameId::Link(6), FrameId::Flange, FrameId::Tcp];
+    let frames = [
+        FrameId::Link(3),
+        FrameId::Link(6),
+        FrameId::Flange,
+        FrameId::Tcp,
+    ];
     for _ in 0..120 {
         let q = random_q(&model, &mut rng, 0.0);
         fk(&model, &mut data, &q);
@@ -104,7 +125,10 @@ fn jacobian_matches_central_differences() {
                 let dw = orientation_error(&tp.rotation, &tm.rotation) / (2.0 * h);
                 for r in 0..3 {
                     assert!((jac[(r, j)] - dp[r]).abs() <= 1e-6, "{frame:?} lin {r},{j}");
-                    assert!((jac[(3 + r, j)] - dw[r]).abs() <= 1e-6, "{frame:?} ang {r},{j}");
+                    assert!(
+                        (jac[(3 + r, j)] - dw[r]).abs() <= 1e-6,
+                        "{frame:?} ang {r},{j}"
+                    );
                 }
             }
             fk(&model, &mut data, &q);
@@ -151,7 +175,10 @@ fn body_points_cover_every_joint_and_link() {
     let model = Model::panda_with_hand();
     assert!(model.body_points.len() >= 15);
     for i in 1..=7 {
-        assert!(model.body_points.iter().any(|b| b.name == format!("joint{i}")));
+        assert!(model
+            .body_points
+            .iter()
+            .any(|b| b.name == format!("joint{i}")));
     }
     // Every moving link carries a point, and the hand end (link 7) several.
     for link in 1..=7 {
@@ -174,7 +201,11 @@ fn mass_matrix_is_symmetric_positive_definite() {
         let m = crba(&model, &mut data, &q);
         assert!((m - m.transpose()).abs().max() <= 1e-12);
         let eig = m.symmetric_eigen();
-        assert!(eig.eigenvalues.min() > 1e-4, "eigenvalues {}", eig.eigenvalues);
+        assert!(
+            eig.eigenvalues.min() > 1e-4,
+            "eigenvalues {}",
+            eig.eigenvalues
+        );
     }
 }
 
@@ -226,7 +257,8 @@ fn coriolis_matches_mass_matrix_derivative() {
         let q = random_q(&model, &mut rng, 0.01);
         let qd = random_vec(&mut rng, 1.5);
         let c = coriolis(&model, &mut data, &q, &qd);
-        let m_dot = (crba(&model, &mut data, &(q + qd * h)) - crba(&model, &mut data, &(q - qd * h)))
+        let m_dot = (crba(&model, &mut data, &(q + qd * h))
+            - crba(&model, &mut data, &(q - qd * h)))
             / (2.0 * h);
         let mut grad = JointVector::zeros();
         for k in 0..NQ {
@@ -257,7 +289,8 @@ fn gravity_is_the_gradient_of_potential_energy() {
             let mut qm = q;
             qp[j] += h;
             qm[j] -= h;
-            let d = (potential_energy(&model, &mut data, &qp) - potential_energy(&model, &mut data, &qm))
+            let d = (potential_energy(&model, &mut data, &qp)
+                - potential_energy(&model, &mut data, &qm))
                 / (2.0 * h);
             assert!((g[j] - d).abs() <= 1e-6, "joint {j}: {} vs {d}", g[j]);
         }
@@ -331,8 +364,10 @@ fn ik_warm_start_stays_on_the_branch() {
     let q0 = Model::q_ready();
     fk(&model, &mut data, &q0);
     let start = data.world_from(FrameId::Tcp).to_isometry();
-    let target = Isometry3::from_parts(Translation3::new(0.01, -0.01, 0.005), UnitQuaternion::identity())
-        * start;
+    let target = Isometry3::from_parts(
+        Translation3::new(0.01, -0.01, 0.005),
+        UnitQuaternion::identity(),
+    ) * start;
     let options = IkOptions {
         restarts: 0,
         ..IkOptions::default()
@@ -348,16 +383,34 @@ fn ik_reports_unreachable_and_invalid_targets() {
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
     let far = Isometry3::translation(1.5, 0.2, 0.4);
-    let result = ik(&model, &mut data, &far, &Model::q_ready(), &IkOptions::default());
+    let result = ik(
+        &model,
+        &mut data,
+        &far,
+        &Model::q_ready(),
+        &IkOptions::default(),
+    );
     assert_eq!(result.status, IkStatus::Unreachable);
     assert!(result.position_error_m > 0.3);
     assert!(model.within_limits(&result.q, 1e-12));
     let nan = Isometry3::translation(f64::NAN, 0.0, 0.4);
-    let result = ik(&model, &mut data, &nan, &Model::q_ready(), &IkOptions::default());
+    let result = ik(
+        &model,
+        &mut data,
+        &nan,
+        &Model::q_ready(),
+        &IkOptions::default(),
+    );
     assert_eq!(result.status, IkStatus::InvalidInput);
     // Within the reach sphere but against the base column, no seed converges: a value again.
     let inside = Isometry3::translation(0.0, 0.0, 0.05);
-    let result = ik(&model, &mut data, &inside, &Model::q_ready(), &IkOptions::default());
+    let result = ik(
+        &model,
+        &mut data,
+        &inside,
+        &Model::q_ready(),
+        &IkOptions::default(),
+    );
     assert_ne!(result.status, IkStatus::Converged);
     assert!(result.position_error_m > 1e-3 || result.rotation_error_rad > 1e-3);
 }

@@ -68,7 +68,8 @@ fn rnea_with_gravity(
         let omega_in = rt * omega_prev;
         let omega = omega_in + z * qd[i];
         let omega_dot = rt * omega_dot_prev + omega_in.cross(&(z * qd[i])) + z * qdd[i];
-        let v_dot = rt * (omega_dot_prev.cross(&p) + omega_prev.cross(&omega_prev.cross(&p)) + v_dot_prev);
+        let v_dot =
+            rt * (omega_dot_prev.cross(&p) + omega_prev.cross(&omega_prev.cross(&p)) + v_dot_prev);
         let link = &model.links[i];
         let c = link.com_m;
         let vc_dot = omega_dot.cross(&c) + omega.cross(&omega.cross(&c)) + v_dot;

@@ -57,7 +57,10 @@ pub fn point_jacobian(data: &Data, link: usize, world_point: &Vector3<f64>) -> J
         let frame = &data.world_from_frame[j];
         let axis: Vector3<f64> = frame.rotation.column(2).into_owned();
         let lin = axis.cross(&(world_point - frame.translation));
-        jac.set_column(j, &Vector6::new(lin.x, lin.y, lin.z, axis.x, axis.y, axis.z));
+        jac.set_column(
+            j,
+            &Vector6::new(lin.x, lin.y, lin.z, axis.x, axis.y, axis.z),
+        );
     }
     jac
 }
@@ -66,11 +69,7 @@ pub fn point_jacobian(data: &Data, link: usize, world_point: &Vector3<f64>) -> J
 /// Requires a prior [`fk`]. `FrameId::Link(i)` outside 1..=7 gives a zero Jacobian.
 pub fn frame_jacobian(data: &Data, frame: FrameId) -> Jacobian {
     match frame.index() {
-        Some(idx) => point_jacobian(
-            data,
-            frame.link(),
-            &data.world_from_frame[idx].translation,
-        ),
+        Some(idx) => point_jacobian(data, frame.link(), &data.world_from_frame[idx].translation),
         None => Jacobian::zeros(),
     }
 }
@@ -92,7 +91,9 @@ pub fn body_point_jacobian(
     index: usize,
 ) -> Option<SMatrix<f64, 3, NQ>> {
     let bp = model.body_points.get(index)?;
-    let p = data.world_from_link(bp.link).transform_point(&bp.offset_in_link_m);
+    let p = data
+        .world_from_link(bp.link)
+        .transform_point(&bp.offset_in_link_m);
     let jac = point_jacobian(data, bp.link, &p);
     Some(jac.fixed_rows::<3>(0).into_owned())
 }

@@ -82,7 +82,11 @@ impl DhRow {
 
     /// The translation part of `parent_from_link`, which does not depend on q.
     pub fn origin_in_parent(&self) -> Vector3<f64> {
-        Vector3::new(self.a_prev_m, -self.d_m * self.sin_alpha, self.d_m * self.cos_alpha)
+        Vector3::new(
+            self.a_prev_m,
+            -self.d_m * self.sin_alpha,
+            self.d_m * self.cos_alpha,
+        )
     }
 }
 
@@ -107,8 +111,8 @@ impl Inertial {
         let mut inertia = Matrix3::zeros();
         for b in bodies {
             let r = b.com_m - com;
-            inertia +=
-                b.inertia_com + b.mass_kg * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+            inertia += b.inertia_com
+                + b.mass_kg * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
         }
         Inertial {
             mass_kg: mass,
@@ -327,7 +331,9 @@ impl Model {
             link7_from_flange,
             flange_from_hand,
             hand_from_tcp,
-            q_min_rad: jv([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973]),
+            q_min_rad: jv([
+                -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
+            ]),
             q_max_rad: jv([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973]),
             dq_max_rad_per_s: jv([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]),
             ddq_max_rad_per_s2: jv([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
@@ -351,7 +357,15 @@ impl Model {
     /// `q_ready = [0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4]`.
     pub fn q_ready() -> JointVector {
         use std::f64::consts::PI;
-        JointVector::from_column_slice(&[0.0, -PI / 4.0, 0.0, -3.0 * PI / 4.0, 0.0, PI / 2.0, PI / 4.0])
+        JointVector::from_column_slice(&[
+            0.0,
+            -PI / 4.0,
+            0.0,
+            -3.0 * PI / 4.0,
+            0.0,
+            PI / 2.0,
+            PI / 4.0,
+        ])
     }
 
     /// The middle of the joint range.

@@ -38,7 +38,10 @@ pub struct Polytope {
 
 impl Polytope {
     /// A box of half extents `half_extents_m` at `world_from_box`.
-    pub fn from_box(world_from_box: &Isometry3<f64>, half_extents_m: &Vector3<f64>) -> Result<Polytope, SceneError> {
+    pub fn from_box(
+        world_from_box: &Isometry3<f64>,
+        half_extents_m: &Vector3<f64>,
+    ) -> Result<Polytope, SceneError> {
         if !(half_extents_m.iter().all(|h| h.is_finite() && *h > 0.0)) {
             return Err(invalid("box", "half extents must be finite and positive"));
         }
@@ -78,20 +81,31 @@ impl Polytope {
     /// triangles are merged into one face.
     pub fn from_hull(points: &[Point3<f64>]) -> Result<Polytope, SceneError> {
         if points.len() < 4 {
-            return Err(invalid("hull", format!("needs at least 4 points, got {}", points.len())));
+            return Err(invalid(
+                "hull",
+                format!("needs at least 4 points, got {}", points.len()),
+            ));
         }
-        if points.iter().any(|p| !p.coords.iter().all(|v| v.is_finite())) {
+        if points
+            .iter()
+            .any(|p| !p.coords.iter().all(|v| v.is_finite()))
+        {
             return Err(invalid("hull", "points must be finite"));
         }
         let (verts, tris) = parry3d_f64::transformation::convex_hull(points);
         if tris.len() < 4 {
             return Err(invalid("hull", "the points are coplanar or degenerate"));
         }
-        let centroid = verts.iter().fold(Vector3::zeros(), |acc, p| acc + p.coords) / verts.len() as f64;
+        let centroid =
+            verts.iter().fold(Vector3::zeros(), |acc, p| acc + p.coords) / verts.len() as f64;
         let mut normals: Vec<Vector3<f64>> = Vec::new();
         let mut offsets: Vec<f64> = Vec::new();
         for t in &tris {
-            let (a, b, c) = (verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
+            let (a, b, c) = (
+                verts[t[0] as usize],
+                verts[t[1] as usize],
+                verts[t[2] as usize],
+            );
             let n = (b - a).cross(&(c - a));
             if n.norm() < 1e-12 {
                 continue;
@@ -184,7 +198,9 @@ impl Part {
     pub fn parry_shape(&self) -> parry3d_f64::shape::SharedShape {
         use parry3d_f64::shape::SharedShape;
         match self {
-            Part::Box { half_extents_m, .. } => SharedShape::cuboid(half_extents_m.x, half_extents_m.y, half_extents_m.z),
+            Part::Box { half_extents_m, .. } => {
+                SharedShape::cuboid(half_extents_m.x, half_extents_m.y, half_extents_m.z)
+            }
             Part::Cylinder {
                 radius_m,
                 half_height_m,
@@ -201,7 +217,9 @@ impl Part {
     pub fn part_from_parry(&self) -> Isometry3<f64> {
         match self {
             Part::Box { .. } => Isometry3::identity(),
-            Part::Cylinder { .. } => Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
+            Part::Cylinder { .. } => {
+                Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
+            }
         }
     }
 }

@@ -41,14 +41,20 @@ impl Trajectory {
             problem: p,
         };
         if waypoints.len() < 2 {
-            return Err(err(format!("needs at least 2 waypoints, got {}", waypoints.len())));
+            return Err(err(format!(
+                "needs at least 2 waypoints, got {}",
+                waypoints.len()
+            )));
         }
         for (i, w) in waypoints.iter().enumerate() {
             if !w.time_secs.is_finite() {
                 return Err(err(format!("waypoint {i}: time is not finite")));
             }
             if i > 0 && w.time_secs <= waypoints[i - 1].time_secs {
-                return Err(err(format!("waypoint {i}: time {} is not after the previous one", w.time_secs)));
+                return Err(err(format!(
+                    "waypoint {i}: time {} is not after the previous one",
+                    w.time_secs
+                )));
             }
         }
         Ok(Trajectory { waypoints })
