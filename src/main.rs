@@ -5,6 +5,13 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use graspcue_log::cost_report;
+use graspcue_log::grasp_log::{write_grasp_log, GraspLogInput};
+use graspcue_log::grasp_report::{self, GraspReport};
+use graspcue_log::mcap_write::RunMetadata;
+use graspcue_record::grasps::plan_grasps;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::io::Write;
 use graspcue_log::robot_state::RobotState;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
@@ -67,6 +74,36 @@ enum Command {
         /// Print JSON (stable field names, see README).
         #[arg(long)]
         json: bool,
+    },
+    /// Run the cameras and LoCoMo on a scenario and list the grasp candidates in rank order.
+    Grasps {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Print JSON (stable field names, see README).
+        #[arg(long)]
+        json: bool,
+        /// List only the best N candidates.
+        #[arg(long)]
+        top: Option<usize>,
+        /// Also write the scene, cloud and ranked candidates to this MCAP file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// RNG seed (default: the scenario's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Print the canonical text dump of an MCAP log (one line per message).
+    Dump {
+        /// The log.
+        file: PathBuf,
+    },
+    /// Rewrite a damaged MCAP log as a valid one, keeping everything that survived.
+    Recover {
+        /// The damaged log.
+        input: PathBuf,
+        /// Where to write the valid copy.
+        output: PathBuf,
     },
     /// The main job: record a small study, verify it, analyze it, write the report and a Rerun file.
     Demo {
@@ -225,6 +262,64 @@ fn cost(
     Ok(())
 }
 
+fn grasps(scenario_path: &Path, json: bool, top: Option<usize>, out: Option<&Path>, seed: Option<u64>) -> Result<()> {
+    let scenario = Scenario::load(scenario_path)?;
+    let seed = seed.unwrap_or(scenario.seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Wall-clock time of the generation, reported to the user; the pipeline itself has no clock.
+    let started = std::time::Instant::now();
+    let plan = plan_grasps(&scenario, &mut rng)?;
+    let generation_secs = started.elapsed().as_secs_f64();
+    let report = GraspReport {
+        scenario: &scenario.file.name,
+        scene: &scenario.scene,
+        candidates: &plan.candidates,
+        evaluations: &plan.evaluations,
+        classes: &plan.classes,
+        raw_count: plan.raw_count,
+        off_object: plan.off_object,
+        cloud_points: plan.cloud.points.len(),
+        generation_secs,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report.to_json(top))?);
+    } else {
+        print!("{}", report.to_text(top));
+    }
+    if let Some(path) = out {
+        let model = Model::panda_with_hand();
+        let (candidates, ranking) = report.ranking(0);
+        let mut extra = std::collections::BTreeMap::new();
+        extra.insert("command".to_string(), "grasps".to_string());
+        let input = GraspLogInput {
+            urdf: graspcue_log::urdf::panda_urdf(&model),
+            static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
+            transforms: Some(grasp_report::robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0)),
+            scene: grasp_report::scene_markers(&scenario.scene, 0),
+            cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
+            candidates,
+            ranking,
+            run: RunMetadata {
+                seed,
+                policy: String::new(),
+                tool_version: env!("CARGO_PKG_VERSION").to_string(),
+                extra,
+            },
+            scenario: Some(graspcue_log::grasp_log::ScenarioFile {
+                name: scenario_path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "scenario.toml".into()),
+                text: scenario.text.clone(),
+            }),
+            stamp_nanos: 0,
+        };
+        write_grasp_log(path, &input)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Robot { q, qd, qdd, json } => {
@@ -278,6 +373,33 @@ fn run(cli: Cli) -> Result<()> {
             opening,
             json,
         } => cost(&scenario, &grasp, object.as_deref(), opening, json),
+        Command::Grasps {
+            scenario,
+            json,
+            top,
+            out,
+            seed,
+        } => grasps(&scenario, json, top, out.as_deref(), seed),
+        Command::Dump { file } => {
+            let stdout = std::io::stdout();
+            let mut lock = std::io::BufWriter::new(stdout.lock());
+            let damage = graspcue_log::dump::dump(file.as_path(), &mut lock)?;
+            lock.flush()?;
+            if !damage.is_empty() {
+                eprintln!("{}: damaged: {damage}", file.display());
+                return Err(ChecksFailed(format!("{} is damaged", file.display())).into());
+            }
+            Ok(())
+        }
+        Command::Recover { input, output } => {
+            let damage = graspcue_log::mcap_read::recover(&input, &output)?;
+            if damage.is_empty() {
+                println!("{}: no damage; {} is a clean copy", input.display(), output.display());
+            } else {
+                println!("{}: recovered into {}; {damage}", input.display(), output.display());
+            }
+            Ok(())
+        }
         Command::Demo { out } => {
             println!(
                 "graspcue demo: the study recorder, verifier, analysis and Rerun export are coming \

@@ -2,7 +2,7 @@
 //!
 //! [`GraspLogInput::write`] writes, at one sim time stamp: the run metadata (`graspcue`), the
 //! scenario (metadata `scenario` and the attached file) when given, then `/robot_description`,
-//! `/tf_static`, `/scene/markers`, `/camera/points`, `/grasps/candidates` and `/grasps/ranking`
+//! `/tf_static`, `/tf` (when given), `/scene/markers`, `/camera/points`, `/grasps/candidates` and `/grasps/ranking`
 //! (all latched topics).
 
 use std::path::Path;
@@ -30,6 +30,8 @@ pub struct GraspLogInput {
     pub urdf: String,
     /// Fixed frames (one `TFMessage` on `/tf_static`).
     pub static_transforms: Vec<TransformStamped>,
+    /// The robot's moving frames at planning time (one `TFMessage` on `/tf`), if any.
+    pub transforms: Option<TFMessage>,
     /// Scene markers (`/scene/markers`).
     pub scene: MarkerArray,
     /// The point cloud (`/camera/points`), e.g. from
@@ -71,6 +73,9 @@ impl GraspLogInput {
                 transforms: self.static_transforms.clone(),
             },
         )?;
+        if let Some(tf) = &self.transforms {
+            w.write(&topics::TF, t, tf)?;
+        }
         w.write(&topics::SCENE_MARKERS, t, &self.scene)?;
         w.write(&topics::CAMERA_POINTS, t, &self.cloud)?;
         w.write(&topics::GRASP_CANDIDATES, t, &self.candidates)?;

@@ -45,6 +45,7 @@ pub mod dump;
 pub mod error;
 pub mod fields;
 pub mod grasp_log;
+pub mod grasp_report;
 pub mod mcap_read;
 pub mod mcap_write;
 pub mod msgs;

@@ -49,6 +49,33 @@
 //! [cost]
 //! delta_m = 0.01                      # delta of seed 000 eq. (2)
 //!
+//! [camera]                            # the simulated RGB-D sensor (optional: defaults below)
+//! width = 320                         # pixels
+//! height = 240
+//! hfov_rad = 1.0                      # horizontal field of view
+//! min_depth_m = 0.1
+//! max_depth_m = 3.0
+//! noise_sigma_m = 0.0005              # Gaussian depth noise (seeded)
+//! merge_voxel_m = 0.004               # voxel downsampling of the merged views (optional)
+//! keep_table = false                  # keep or drop the table points ...
+//! table_crop_m = 0.003                # ... and anything this close above it
+//! [[camera.views]]                    # one or more calibrated views
+//! position_m = [1.0, 0.0, 0.6]
+//! look_at_m = [0.5, 0.0, 0.0]
+//!
+//! [locomo]                            # seed 001 §II.B–C (optional: the authors' values)
+//! resolution_m = 0.008                # expected cloud resolution
+//! rho_m = 0.032                       # neighbourhood sphere radius
+//! friction_coefficient = 1.0          # 45° cone
+//! rotations = 10                      # orientations about the closing axis
+//! candidate_voxel_m = 0.008           # one contact candidate per voxel (omit: every point)
+//! finger_pad = false                  # eq. (10) pad moment instead of the per-point value
+//! nms_translation_m = 0.01            # teleop pool: pose-space non-maximum suppression ...
+//! nms_rotation_rad = 0.2618
+//! top_k = 64                          # ... and a cap
+//!
+//! seed = 1                            # top level: the RNG seed of camera noise and operator
+//!
 //! [[grasps]]                          # named grasps ^c x_g (object frame), e.g. the intuitive one
 //! name = "intuitive"
 //! object = "bar"
@@ -57,7 +84,9 @@
 //! opening_m = 0.04                    # finger opening when closed on the object
 //! ```
 
+use graspcue_model::camera::{look_at, DepthCamera, Intrinsics};
 use graspcue_model::cost::CostParams;
+use graspcue_model::locomo::{ContactMoment, LocomoParams};
 use graspcue_model::panda::{JointVector, Model};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
 use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, Table};
@@ -104,6 +133,81 @@ pub struct ScenarioFile {
     pub cost: CostSection,
     #[serde(default)]
     pub grasps: Vec<GraspSection>,
+    #[serde(default)]
+    pub camera: Option<CameraSection>,
+    #[serde(default)]
+    pub locomo: LocomoSection,
+    /// Seed of the run's one RNG (camera noise, operator); default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSection {
+    #[serde(default = "default_width")]
+    pub width: u32,
+    #[serde(default = "default_height")]
+    pub height: u32,
+    #[serde(default = "default_hfov")]
+    pub hfov_rad: f64,
+    #[serde(default = "default_min_depth")]
+    pub min_depth_m: f64,
+    #[serde(default = "default_max_depth")]
+    pub max_depth_m: f64,
+    #[serde(default)]
+    pub noise_sigma_m: f64,
+    pub merge_voxel_m: Option<f64>,
+    #[serde(default)]
+    pub keep_table: bool,
+    #[serde(default = "default_table_crop")]
+    pub table_crop_m: f64,
+    pub views: Vec<ViewSection>,
+}
+
+fn default_width() -> u32 {
+    320
+}
+fn default_height() -> u32 {
+    240
+}
+fn default_hfov() -> f64 {
+    1.0
+}
+fn default_min_depth() -> f64 {
+    0.1
+}
+fn default_max_depth() -> f64 {
+    3.0
+}
+fn default_table_crop() -> f64 {
+    0.003
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ViewSection {
+    pub position_m: [f64; 3],
+    pub look_at_m: [f64; 3],
+}
+
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LocomoSection {
+    pub resolution_m: Option<f64>,
+    pub rho_m: Option<f64>,
+    pub friction_coefficient: Option<f64>,
+    pub rotations: Option<usize>,
+    pub candidate_voxel_m: Option<f64>,
+    #[serde(default)]
+    pub finger_pad: bool,
+    pub nms_translation_m: Option<f64>,
+    pub nms_rotation_rad: Option<f64>,
+    pub top_k: Option<usize>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
@@ -271,6 +375,11 @@ pub struct Scenario {
     pub task: Option<Task>,
     pub cost: CostParams,
     pub grasps: Vec<NamedGrasp>,
+    /// The cameras (defaults: two views over the table when the file has no `[camera]`).
+    pub cameras: Vec<DepthCamera>,
+    pub merge_voxel_m: Option<f64>,
+    pub locomo: LocomoParams,
+    pub seed: u64,
 }
 
 /// `R = Rz(y) Ry(p) Rx(r)`.
@@ -309,6 +418,117 @@ impl Validator<'_> {
             Err(self.err(field, "must be finite and positive"))
         }
     }
+}
+
+/// Two views over the table: front-high and side-high, both looking at the table centre.
+fn default_camera_section(scene: &Scene) -> CameraSection {
+    let [cx, cy] = scene.table.center_xy_m;
+    let z = scene.table.height_m;
+    CameraSection {
+        width: default_width(),
+        height: default_height(),
+        hfov_rad: default_hfov(),
+        min_depth_m: default_min_depth(),
+        max_depth_m: default_max_depth(),
+        noise_sigma_m: 0.0,
+        merge_voxel_m: Some(0.004),
+        keep_table: false,
+        table_crop_m: default_table_crop(),
+        views: vec![
+            ViewSection {
+                position_m: [cx + 0.6, cy, z + 0.6],
+                look_at_m: [cx, cy, z],
+            },
+            ViewSection {
+                position_m: [cx, cy - 0.6, z + 0.6],
+                look_at_m: [cx, cy, z],
+            },
+        ],
+    }
+}
+
+fn cameras(
+    v: &Validator<'_>,
+    section: Option<&CameraSection>,
+    scene: &Scene,
+) -> Result<(Vec<DepthCamera>, Option<f64>), ScenarioError> {
+    let default = default_camera_section(scene);
+    let c = section.unwrap_or(&default);
+    if c.width == 0 || c.height == 0 || c.width > 4096 || c.height > 4096 {
+        return Err(v.err("camera.width", "image size must be 1..4096 pixels"));
+    }
+    if !(c.hfov_rad.is_finite() && c.hfov_rad > 0.0 && c.hfov_rad < 3.0) {
+        return Err(v.err("camera.hfov_rad", "must be in (0, 3) rad"));
+    }
+    v.positive("camera.min_depth_m", &[c.min_depth_m])?;
+    v.positive("camera.max_depth_m", &[c.max_depth_m])?;
+    if c.max_depth_m <= c.min_depth_m {
+        return Err(v.err("camera.max_depth_m", "must exceed min_depth_m"));
+    }
+    if !(c.noise_sigma_m.is_finite() && c.noise_sigma_m >= 0.0) {
+        return Err(v.err("camera.noise_sigma_m", "must be finite and non-negative"));
+    }
+    if let Some(m) = c.merge_voxel_m {
+        v.positive("camera.merge_voxel_m", &[m])?;
+    }
+    if !(c.table_crop_m.is_finite() && c.table_crop_m >= 0.0) {
+        return Err(v.err("camera.table_crop_m", "must be finite and non-negative"));
+    }
+    if c.views.is_empty() {
+        return Err(v.err("camera.views", "at least one view is needed"));
+    }
+    let mut out = Vec::new();
+    for (i, view) in c.views.iter().enumerate() {
+        let f = format!("camera.views[{i}]");
+        v.finite(&format!("{f}.position_m"), &view.position_m)?;
+        v.finite(&format!("{f}.look_at_m"), &view.look_at_m)?;
+        let eye = Point3::from(view.position_m);
+        let target = Point3::from(view.look_at_m);
+        let pose = look_at(&eye, &target, &Vector3::z())
+            .or_else(|| look_at(&eye, &target, &Vector3::x()))
+            .ok_or_else(|| v.err(format!("{f}.look_at_m"), "must differ from position_m"))?;
+        let mut cam = DepthCamera::new(Intrinsics::from_fov(c.width, c.height, c.hfov_rad), pose);
+        cam.min_depth_m = c.min_depth_m;
+        cam.max_depth_m = c.max_depth_m;
+        cam.noise_sigma_m = c.noise_sigma_m;
+        cam.keep_table = c.keep_table;
+        cam.table_crop_m = c.table_crop_m;
+        out.push(cam);
+    }
+    Ok((out, c.merge_voxel_m))
+}
+
+fn locomo_params(v: &Validator<'_>, s: &LocomoSection) -> Result<LocomoParams, ScenarioError> {
+    let mut p = LocomoParams::default();
+    if let Some(x) = s.resolution_m {
+        p.resolution_m = x;
+    }
+    if let Some(x) = s.rho_m {
+        p.rho_m = x;
+    }
+    if let Some(x) = s.friction_coefficient {
+        p.friction_coefficient = x;
+    }
+    if let Some(x) = s.rotations {
+        p.rotations = x;
+    }
+    p.candidate_voxel_m = s.candidate_voxel_m;
+    if s.finger_pad {
+        p.contact_moment = ContactMoment::FingerPad {
+            depth_m: p.resolution_m,
+        };
+    }
+    if let Some(x) = s.nms_translation_m {
+        p.pool.nms_translation_m = x;
+    }
+    if let Some(x) = s.nms_rotation_rad {
+        p.pool.nms_rotation_rad = x;
+    }
+    if let Some(x) = s.top_k {
+        p.pool.top_k = x;
+    }
+    p.validate().map_err(|e| v.err("locomo", e.to_string()))?;
+    Ok(p)
 }
 
 impl Scenario {
@@ -501,7 +721,13 @@ impl Scenario {
                 opening_m: g.opening_m,
             });
         }
+        let (cameras, merge_voxel_m) = cameras(&v, file.camera.as_ref(), &scene)?;
+        let locomo = locomo_params(&v, &file.locomo)?;
         Ok(Scenario {
+            cameras,
+            merge_voxel_m,
+            locomo,
+            seed: file.seed,
             path: path.to_path_buf(),
             text: text.to_string(),
             file,

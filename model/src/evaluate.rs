@@ -4,7 +4,7 @@
 //! gradient computed ([`crate::cost`]) and the executed motion checked for real contact
 //! ([`crate::contact`]).
 
-use crate::contact::{check_path, ContactReport};
+use crate::contact::{check_path, Contact, ContactReport};
 use crate::cost::{path_cost, CostParams, PathCost};
 use crate::panda::{Data, JointVector, Model};
 use crate::post_grasp::{post_grasp_path, PathOptions, PostGraspPath};
@@ -70,4 +70,50 @@ pub fn evaluate_grasp(
         cost,
         contact,
     })
+}
+
+/// Seed 000 §II.C: a candidate is desired when its `H` is below the median of all candidates'
+/// `H`, else undesired; unknown without a post-grasp motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GraspClass {
+    Desired,
+    Undesired,
+    Unknown,
+}
+
+impl GraspClass {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GraspClass::Desired => "desired",
+            GraspClass::Undesired => "undesired",
+            GraspClass::Unknown => "unknown",
+        }
+    }
+}
+
+/// The post-grasp verdict on one candidate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CandidateEvaluation {
+    pub cost_h: f64,
+    pub reachable: bool,
+    pub collision: Option<Contact>,
+}
+
+/// The median-`H` classes of seed 000 §II.C.
+pub fn classify(costs: &[Option<f64>]) -> Vec<GraspClass> {
+    let mut known: Vec<f64> = costs.iter().flatten().copied().filter(|h| h.is_finite()).collect();
+    known.sort_by(f64::total_cmp);
+    let median = match known.len() {
+        0 => return vec![GraspClass::Unknown; costs.len()],
+        n if n % 2 == 1 => known[n / 2],
+        n => 0.5 * (known[n / 2 - 1] + known[n / 2]),
+    };
+    costs
+        .iter()
+        .map(|c| match c {
+            Some(h) if h.is_finite() && *h < median => GraspClass::Desired,
+            Some(_) => GraspClass::Undesired,
+            None => GraspClass::Unknown,
+        })
+        .collect()
 }

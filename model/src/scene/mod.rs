@@ -252,6 +252,36 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The shapes a camera sees: every object part (labelled with its object index) at the
+    /// objects' rest poses, and every obstacle (unlabelled). The table is separate (a plane).
+    pub fn camera_shapes(&self) -> Vec<crate::camera::SceneShape> {
+        let mut shapes = Vec::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            for p in &o.parts {
+                shapes.push(crate::camera::SceneShape {
+                    object_id: Some(i),
+                    world_from_shape: o.world_from_com * p.com_from_part() * p.part_from_parry(),
+                    shape: p.parry_shape(),
+                });
+            }
+        }
+        for ob in &self.obstacles {
+            if let Some(poly) = ob.polytope.parry_shape() {
+                shapes.push(crate::camera::SceneShape {
+                    object_id: None,
+                    world_from_shape: Isometry3::identity(),
+                    shape: parry3d_f64::shape::SharedShape::new(poly),
+                });
+            }
+        }
+        shapes
+    }
+
+    /// `(object index, world_from_com)` of every object at rest.
+    pub fn object_frames(&self) -> Vec<(usize, Isometry3<f64>)> {
+        self.objects.iter().enumerate().map(|(i, o)| (i, o.world_from_com)).collect()
+    }
+
     /// The index of the object named `name`.
     pub fn object_index(&self, name: &str) -> Option<usize> {
         self.objects.iter().position(|o| o.name == name)

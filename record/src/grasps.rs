@@ -1,0 +1,71 @@
+//! The grasp-planning pipeline of a scenario, before any trial: the cameras see the scene,
+//! LoCoMo builds the teleop pool (seed 001 §II.B–C), and every candidate on the carried object
+//! gets its post-grasp cost `H`, class (seed 000 §II.C) and ground-truth collision.
+
+use crate::RecordError;
+use graspcue_log::scenario::Scenario;
+use graspcue_model::camera::capture_views;
+use graspcue_model::evaluate::{classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion};
+use graspcue_model::locomo::{attach_object_frames, generate, GraspCandidate, ParallelGripper, PointCloud};
+use graspcue_model::panda::{Data, Model};
+use rand::Rng;
+
+/// The teleop pool of a scenario with its evaluations, in rank order (LoCoMo score).
+#[derive(Clone, Debug)]
+pub struct GraspPlan {
+    pub cloud: PointCloud,
+    pub candidates: Vec<GraspCandidate>,
+    /// One per candidate: `Some` for candidates on the task's object.
+    pub evaluations: Vec<Option<CandidateEvaluation>>,
+    pub classes: Vec<GraspClass>,
+    /// The reference code's raw candidate count (collision-free hypotheses, all objects).
+    pub raw_count: usize,
+    /// Pool candidates dropped because their contacts are not both on one object.
+    pub off_object: usize,
+}
+
+/// Run the cameras, LoCoMo and the post-grasp evaluation. `rng` is the run's one RNG.
+pub fn plan_grasps<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Result<GraspPlan, RecordError> {
+    let scene = &scenario.scene;
+    let shapes = scene.camera_shapes();
+    let cloud = capture_views(&scenario.cameras, &shapes, Some(scene.table.height_m), scenario.merge_voxel_m, rng)
+        .map_err(|e| RecordError::Camera(e.to_string()))?;
+    let set = generate(&cloud, &ParallelGripper::franka_hand(), &scenario.locomo, Some(scene.table.height_m))
+        .map_err(|e| RecordError::Locomo(e.to_string()))?;
+    let pool_len = set.candidates.len();
+    let mut candidates: Vec<GraspCandidate> = set.candidates.into_iter().filter(|c| c.object.is_some()).collect();
+    let off_object = pool_len - candidates.len();
+    attach_object_frames(&mut candidates, &scene.object_frames());
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut evaluations = Vec::with_capacity(candidates.len());
+    for c in &candidates {
+        let eval = match (&scenario.task, c.object, &c.object_from_grasp) {
+            (Some(task), Some(obj), Some(com_from_grasp)) if obj == task.object => {
+                let motion = TaskMotion {
+                    object: task.object,
+                    trajectory: &task.trajectory,
+                    dt_secs: task.dt_secs,
+                };
+                let e = evaluate_grasp(&model, &mut data, scene, &motion, com_from_grasp, c.opening_m, &scenario.cost, &scenario.q_start)
+                    .map_err(|e| RecordError::Scene(e.to_string()))?;
+                Some(CandidateEvaluation {
+                    cost_h: e.cost.total,
+                    reachable: e.path.reachable(),
+                    collision: e.contact.first,
+                })
+            }
+            _ => None,
+        };
+        evaluations.push(eval);
+    }
+    let classes = classify(&evaluations.iter().map(|e| e.as_ref().map(|e| e.cost_h)).collect::<Vec<_>>());
+    Ok(GraspPlan {
+        cloud,
+        candidates,
+        evaluations,
+        classes,
+        raw_count: set.raw_count,
+        off_object,
+    })
+}
