@@ -66,6 +66,7 @@ impl GraspLogInput {
                 data: self.urdf.clone(),
             },
         )?;
+        w.flush()?;
         w.write(
             &topics::TF_STATIC,
             t,
@@ -73,12 +74,17 @@ impl GraspLogInput {
                 transforms: self.static_transforms.clone(),
             },
         )?;
+        w.flush()?;
         if let Some(tf) = &self.transforms {
             w.write(&topics::TF, t, tf)?;
+            w.flush()?;
         }
         w.write(&topics::SCENE_MARKERS, t, &self.scene)?;
+        w.flush()?;
         w.write(&topics::CAMERA_POINTS, t, &self.cloud)?;
+        w.flush()?;
         w.write(&topics::GRASP_CANDIDATES, t, &self.candidates)?;
+        w.flush()?;
         w.write(&topics::GRASP_RANKING, t, &self.ranking)?;
         w.finish()
     }
