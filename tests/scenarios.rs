@@ -8,7 +8,7 @@ use graspcue_model::evaluate::{evaluate_grasp, GraspEvaluation, TaskMotion};
 use graspcue_model::panda::{Data, IkOptions, IkStatus, Model};
 use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathIssue, PathOptions};
 use graspcue_model::scene::trajectory::{min_jerk, Trajectory, Waypoint};
-use graspcue_model::scene::{Polytope, Scene};
+use graspcue_model::scene::Polytope;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 use std::path::{Path, PathBuf};
 
@@ -543,5 +543,4 @@ fn cost_is_the_sum_of_eq2_over_samples() {
         }
     }
     assert!((total - e.cost.total).abs() < 1e-9 * total);
-    let _unused: &Scene = &s.scene;
 }
