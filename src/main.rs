@@ -6,9 +6,11 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use graspcue_log::cost_report;
 use graspcue_log::grasp_log::{write_grasp_log, GraspLogInput};
-use graspcue_log::grasp_report::{self, GraspReport};
+use graspcue_log::grasp_report;
 use graspcue_log::mcap_write::RunMetadata;
-use graspcue_record::grasps::plan_grasps;
+use graspcue_record::grasps::{plan_grasps, GraspPlan};
+
+mod demo;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::io::Write;
@@ -105,11 +107,20 @@ enum Command {
         /// Where to write the valid copy.
         output: PathBuf,
     },
-    /// The main job: record a small study, verify it, analyze it, write the report and a Rerun file.
+    /// Recompute a grasp log from the scenario and seed it carries; exit 3 if a check fails.
+    Verify {
+        /// Logs written by `graspcue grasps --out`.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// The main job: plan, log, verify and tabulate every shipped scenario (see README).
     Demo {
         /// Output directory.
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
+        /// Scenario directory.
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/scenarios"))]
+        scenarios: PathBuf,
     },
 }
 
@@ -127,7 +138,7 @@ impl std::error::Error for UsageError {}
 
 /// Checks that ran and failed (exit code 3).
 #[derive(Debug)]
-struct ChecksFailed(String);
+pub(crate) struct ChecksFailed(pub(crate) String);
 
 impl std::fmt::Display for ChecksFailed {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -262,6 +273,44 @@ fn cost(
     Ok(())
 }
 
+/// The grasp log of a plan: URDF, camera and robot frames, scene, cloud, ranking, metadata.
+pub(crate) fn grasps_log_input(
+    scenario: &Scenario,
+    scenario_path: &Path,
+    plan: &GraspPlan,
+    seed: u64,
+    generation_secs: f64,
+) -> Result<GraspLogInput> {
+    let model = Model::panda_with_hand();
+    let report = plan.report(&scenario, generation_secs);
+    let (candidates, ranking) = report.ranking(0);
+    let mut extra = std::collections::BTreeMap::new();
+    extra.insert("command".to_string(), "grasps".to_string());
+    Ok(GraspLogInput {
+        urdf: graspcue_log::urdf::panda_urdf(&model),
+        static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
+        transforms: Some(grasp_report::robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0)),
+        scene: grasp_report::scene_markers(&scenario.scene, 0),
+        cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
+        candidates,
+        ranking,
+        run: RunMetadata {
+            seed,
+            policy: String::new(),
+            tool_version: env!("CARGO_PKG_VERSION").to_string(),
+            extra,
+        },
+        scenario: Some(graspcue_log::grasp_log::ScenarioFile {
+            name: scenario_path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario.toml".into()),
+            text: scenario.text.clone(),
+        }),
+        stamp_nanos: 0,
+    })
+}
+
 fn grasps(scenario_path: &Path, json: bool, top: Option<usize>, out: Option<&Path>, seed: Option<u64>) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     let seed = seed.unwrap_or(scenario.seed);
@@ -270,50 +319,14 @@ fn grasps(scenario_path: &Path, json: bool, top: Option<usize>, out: Option<&Pat
     let started = std::time::Instant::now();
     let plan = plan_grasps(&scenario, &mut rng)?;
     let generation_secs = started.elapsed().as_secs_f64();
-    let report = GraspReport {
-        scenario: &scenario.file.name,
-        scene: &scenario.scene,
-        candidates: &plan.candidates,
-        evaluations: &plan.evaluations,
-        classes: &plan.classes,
-        raw_count: plan.raw_count,
-        off_object: plan.off_object,
-        cloud_points: plan.cloud.points.len(),
-        generation_secs,
-    };
+    let report = plan.report(&scenario, generation_secs);
     if json {
         println!("{}", serde_json::to_string_pretty(&report.to_json(top))?);
     } else {
         print!("{}", report.to_text(top));
     }
     if let Some(path) = out {
-        let model = Model::panda_with_hand();
-        let (candidates, ranking) = report.ranking(0);
-        let mut extra = std::collections::BTreeMap::new();
-        extra.insert("command".to_string(), "grasps".to_string());
-        let input = GraspLogInput {
-            urdf: graspcue_log::urdf::panda_urdf(&model),
-            static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
-            transforms: Some(grasp_report::robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0)),
-            scene: grasp_report::scene_markers(&scenario.scene, 0),
-            cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
-            candidates,
-            ranking,
-            run: RunMetadata {
-                seed,
-                policy: String::new(),
-                tool_version: env!("CARGO_PKG_VERSION").to_string(),
-                extra,
-            },
-            scenario: Some(graspcue_log::grasp_log::ScenarioFile {
-                name: scenario_path
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "scenario.toml".into()),
-                text: scenario.text.clone(),
-            }),
-            stamp_nanos: 0,
-        };
+        let input = grasps_log_input(&scenario, scenario_path, &plan, seed, generation_secs)?;
         write_grasp_log(path, &input)?;
         eprintln!("wrote {}", path.display());
     }
@@ -400,14 +413,22 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Demo { out } => {
-            println!(
-                "graspcue demo: the study recorder, verifier, analysis and Rerun export are coming \
-                 in later issues; nothing was written to {}.",
-                out.display()
-            );
-            Ok(())
+        Command::Verify { files } => {
+            let mut failed = Vec::new();
+            for f in &files {
+                let report = graspcue_replay::verify::verify_grasp_log(f)?;
+                print!("{}", report.to_text());
+                if !report.passed() {
+                    failed.push(f.display().to_string());
+                }
+            }
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                Err(ChecksFailed(format!("verification failed: {}", failed.join(", "))).into())
+            }
         }
+        Command::Demo { out, scenarios } => demo::run(&out, &scenarios),
     }
 }
 

@@ -1,6 +1,20 @@
-//! graspcue analyze: polars tables, plotters figures and reports.
+//! graspcue analyze: tables, figures and reports from logs.
 //!
-//! This crate will build per-tick and per-trial tables from logs, per (task, policy) statistics
-//! (time to completion, success and collision rates, chosen-grasp classes, cue statistics), the
-//! figures of seed 000 Fig. 4b/5/7 in PNG and SVG, and a Markdown/HTML report that places each
-//! claim of the seeds beside the simulated result.
+//! Today: [`grasp_pool`], the per-scenario table of a grasp log's teleop pool (classes,
+//! ground-truth collision rate per class, mean cost), as Markdown.
+//!
+//! To come: polars tables per tick and per trial, per (task, policy) statistics (time to
+//! completion, success and collision rates, chosen-grasp classes, cue statistics), the
+//! figures of seed 000 Fig. 4b/5/7 (plotters, PNG and SVG), and a Markdown/HTML report that
+//! places each claim of the seeds beside the simulated result.
+
+pub mod grasp_pool;
+
+/// Errors of the analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalyzeError {
+    #[error("{0}")]
+    Log(String),
+    #[error("{0}")]
+    Missing(String),
+}

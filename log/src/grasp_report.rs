@@ -173,6 +173,7 @@ impl GraspReport<'_> {
                     cost_h: eval.map(|e| e.cost_h).unwrap_or(f64::NAN),
                     grasp_class: class,
                     collides: eval.is_some_and(|e| e.collision.is_some()),
+                    reachable: eval.is_some_and(|e| e.reachable),
                     selected: i == 0,
                 }
             })

@@ -811,6 +811,8 @@ pub mod graspcue_msgs {
             pub grasp_class: u8,
             /// Whether its post-grasp motion collides.
             pub collides: bool,
+            /// Whether its whole post-grasp path has IK solutions without branch jumps.
+            pub reachable: bool,
             /// Whether it is the current target.
             pub selected: bool,
         }

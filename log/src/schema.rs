@@ -200,6 +200,8 @@ macro_rules! msg_text {
             "uint8 grasp_class\n",
             "# Whether the executed post-grasp motion of this grasp collides.\n",
             "bool collides\n",
+            "# Whether the whole post-grasp path has IK solutions without branch jumps.\n",
+            "bool reachable\n",
             "# Whether this candidate is the current target.\n",
             "bool selected\n"
         )

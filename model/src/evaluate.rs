@@ -73,7 +73,8 @@ pub fn evaluate_grasp(
 }
 
 /// Seed 000 §II.C: a candidate is desired when its `H` is below the median of all candidates'
-/// `H`, else undesired; unknown without a post-grasp motion.
+/// `H`, else undesired; unknown without a post-grasp motion. Infinite costs (see
+/// `graspcue_record::grasps::class_costs`) count in the median and are undesired.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GraspClass {
     Desired,
@@ -101,7 +102,7 @@ pub struct CandidateEvaluation {
 
 /// The median-`H` classes of seed 000 §II.C.
 pub fn classify(costs: &[Option<f64>]) -> Vec<GraspClass> {
-    let mut known: Vec<f64> = costs.iter().flatten().copied().filter(|h| h.is_finite()).collect();
+    let mut known: Vec<f64> = costs.iter().flatten().copied().filter(|h| !h.is_nan()).collect();
     known.sort_by(f64::total_cmp);
     let median = match known.len() {
         0 => return vec![GraspClass::Unknown; costs.len()],
@@ -111,7 +112,7 @@ pub fn classify(costs: &[Option<f64>]) -> Vec<GraspClass> {
     costs
         .iter()
         .map(|c| match c {
-            Some(h) if h.is_finite() && *h < median => GraspClass::Desired,
+            Some(h) if *h < median => GraspClass::Desired,
             Some(_) => GraspClass::Undesired,
             None => GraspClass::Unknown,
         })

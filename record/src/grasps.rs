@@ -3,6 +3,7 @@
 //! gets its post-grasp cost `H`, class (seed 000 §II.C) and ground-truth collision.
 
 use crate::RecordError;
+use graspcue_log::grasp_report::GraspReport;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion};
@@ -22,6 +23,16 @@ pub struct GraspPlan {
     pub raw_count: usize,
     /// Pool candidates dropped because their contacts are not both on one object.
     pub off_object: usize,
+}
+
+/// The costs the classes are drawn from: `H`, or infinity when the post-grasp path is not
+/// reachable (graspcue's reading: a grasp whose motion cannot be executed is undesired, and
+/// its `H`, computed on best-effort joint values, is not comparable).
+pub fn class_costs(evaluations: &[Option<CandidateEvaluation>]) -> Vec<Option<f64>> {
+    evaluations
+        .iter()
+        .map(|e| e.as_ref().map(|e| if e.reachable { e.cost_h } else { f64::INFINITY }))
+        .collect()
 }
 
 /// Run the cameras, LoCoMo and the post-grasp evaluation. `rng` is the run's one RNG.
@@ -59,7 +70,7 @@ pub fn plan_grasps<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Result<
         };
         evaluations.push(eval);
     }
-    let classes = classify(&evaluations.iter().map(|e| e.as_ref().map(|e| e.cost_h)).collect::<Vec<_>>());
+    let classes = classify(&class_costs(&evaluations));
     Ok(GraspPlan {
         cloud,
         candidates,
@@ -68,4 +79,22 @@ pub fn plan_grasps<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Result<
         raw_count: set.raw_count,
         off_object,
     })
+}
+
+impl GraspPlan {
+    /// The report of this plan (JSON, text, ranking messages); `generation_secs` is the wall
+    /// clock the caller measured.
+    pub fn report<'a>(&'a self, scenario: &'a Scenario, generation_secs: f64) -> GraspReport<'a> {
+        GraspReport {
+            scenario: &scenario.file.name,
+            scene: &scenario.scene,
+            candidates: &self.candidates,
+            evaluations: &self.evaluations,
+            classes: &self.classes,
+            raw_count: self.raw_count,
+            off_object: self.off_object,
+            cloud_points: self.cloud.points.len(),
+            generation_secs,
+        }
+    }
 }

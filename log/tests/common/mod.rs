@@ -134,6 +134,7 @@ pub fn candidate(r: &mut ChaCha8Rng, index: u32) -> GraspCandidate {
             GraspCandidate::CLASS_UNKNOWN,
         ][index as usize % 3],
         collides: index % 2 == 1,
+        reachable: index % 3 != 1,
         selected: index == 0,
     }
 }

@@ -1,0 +1,268 @@
+//! `verify`: recompute what a log claims from the log's own inputs, with `graspcue-model`.
+//!
+//! For a grasp log (`graspcue grasps --out`), the inputs are the scenario text and the seed in
+//! the log's metadata. Each check reports how many values it compared, the largest error and
+//! the first mismatch:
+//! - `decode`: every message decodes with its schema;
+//! - `robot_description`: the URDF equals the one this model generates;
+//! - `robot_tf`: the link transforms on `/tf` equal forward kinematics at the scenario's start
+//!   configuration;
+//! - `camera_cloud`: the cloud equals a fresh capture with the logged seed (float32 storage);
+//! - `pose_base`: every candidate's base pose equals `^r x_c · ^c x_g` of its object pose;
+//! - `cost_h`, `reachable`, `collides`: every candidate's post-grasp cost (on reachable
+//!   paths), reachability and ground-truth collision, recomputed from its object pose;
+//! - `class`: the median-H classes of seed 000 §II.C, from the logged costs (unreachable
+//!   paths count as infinite cost).
+
+use crate::ReplayError;
+use graspcue_log::grasp_report::robot_transforms;
+use graspcue_log::mcap_read::{read_file, LogContents};
+use graspcue_log::msgs::{GraspCandidate as CandidateMsg, Pose};
+use graspcue_log::scenario::Scenario;
+use graspcue_log::topics;
+use graspcue_model::camera::capture_views;
+use graspcue_model::evaluate::{classify, evaluate_grasp, GraspClass, TaskMotion};
+use graspcue_model::panda::{Data, Model};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// One verification check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    pub name: &'static str,
+    /// Values compared.
+    pub count: usize,
+    /// Largest absolute error (0 for exact checks).
+    pub max_error: f64,
+    /// Tolerance the error is held to.
+    pub tolerance: f64,
+    /// The first value out of tolerance, described.
+    pub first_mismatch: Option<String>,
+}
+
+impl Check {
+    fn new(name: &'static str, tolerance: f64) -> Check {
+        Check {
+            name,
+            count: 0,
+            max_error: 0.0,
+            tolerance,
+            first_mismatch: None,
+        }
+    }
+
+    fn compare(&mut self, error: f64, what: impl FnOnce() -> String) {
+        self.count += 1;
+        let error = if error.is_nan() { f64::INFINITY } else { error };
+        self.max_error = self.max_error.max(error);
+        if error > self.tolerance && self.first_mismatch.is_none() {
+            self.first_mismatch = Some(what());
+        }
+    }
+
+    pub fn passed(&self) -> bool {
+        self.first_mismatch.is_none()
+    }
+}
+
+/// The result of verifying one log.
+#[derive(Clone, Debug)]
+pub struct VerifyReport {
+    pub path: PathBuf,
+    /// The reader's damage report, empty for an intact file.
+    pub damage: String,
+    pub checks: Vec<Check>,
+}
+
+impl VerifyReport {
+    pub fn passed(&self) -> bool {
+        self.damage.is_empty() && self.checks.iter().all(Check::passed)
+    }
+
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "verify {}: {}", self.path.display(), if self.passed() { "ok" } else { "FAILED" });
+        if !self.damage.is_empty() {
+            let _ = writeln!(s, "  damage: {}", self.damage);
+        }
+        for c in &self.checks {
+            let _ = writeln!(
+                s,
+                "  {:<18} {:>6} values  max error {:.3e} (tolerance {:.1e})  {}",
+                c.name,
+                c.count,
+                c.max_error,
+                c.tolerance,
+                c.first_mismatch.as_deref().map(|m| format!("FIRST MISMATCH: {m}")).unwrap_or_else(|| "ok".into())
+            );
+        }
+        s
+    }
+}
+
+fn iso(p: &Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p.position.x, p.position.y, p.position.z),
+        UnitQuaternion::from_quaternion(Quaternion::new(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z)),
+    )
+}
+
+fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
+    (a.translation.vector - b.translation.vector).norm() + a.rotation.angle_to(&b.rotation)
+}
+
+fn scenario_of(path: &Path, log: &LogContents) -> Result<(Scenario, u64), ReplayError> {
+    let meta = log.metadata_named("scenario").ok_or_else(|| ReplayError::Missing {
+        path: path.to_path_buf(),
+        what: "metadata record \"scenario\"".into(),
+    })?;
+    let name = meta.entries.get("name").cloned().unwrap_or_else(|| "scenario.toml".into());
+    let text = meta.entries.get("text").ok_or_else(|| ReplayError::Missing {
+        path: path.to_path_buf(),
+        what: "scenario text".into(),
+    })?;
+    let scenario = Scenario::from_text(&path.join(&name), text).map_err(|e| ReplayError::Scenario(e.to_string()))?;
+    let seed = log
+        .metadata_named("graspcue")
+        .and_then(|m| m.entries.get("seed"))
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| ReplayError::Missing {
+            path: path.to_path_buf(),
+            what: "metadata graspcue.seed".into(),
+        })?;
+    Ok((scenario, seed))
+}
+
+/// Verify a grasp log.
+pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
+    let log = read_file(path).map_err(|e| ReplayError::Log(e.to_string()))?;
+    let damage = if log.damage.is_empty() { String::new() } else { log.damage.to_string() };
+    let (scenario, seed) = scenario_of(path, &log)?;
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut checks = Vec::new();
+
+    let mut decode = Check::new("decode", 0.0);
+    let (_, errors) = log.decode_all();
+    decode.count = log.messages.len();
+    if let Some(e) = errors.first() {
+        decode.max_error = errors.len() as f64;
+        decode.first_mismatch = Some(e.to_string());
+    }
+    checks.push(decode);
+
+    let mut urdf = Check::new("robot_description", 0.0);
+    for (_, m) in log.typed(&topics::ROBOT_DESCRIPTION) {
+        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
+        let same = m.data == graspcue_log::urdf::panda_urdf(&model);
+        urdf.compare(if same { 0.0 } else { 1.0 }, || "the URDF differs from this model's".into());
+    }
+    checks.push(urdf);
+
+    let mut tf = Check::new("robot_tf", 1e-12);
+    let expect = robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0);
+    for (_, m) in log.typed(&topics::TF) {
+        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
+        for t in &m.transforms {
+            let want = expect.transforms.iter().find(|w| w.child_frame_id == t.child_frame_id);
+            let err = match want {
+                Some(w) => {
+                    let a = &t.transform;
+                    let b = &w.transform;
+                    ((a.translation.x - b.translation.x).abs() + (a.translation.y - b.translation.y).abs() + (a.translation.z - b.translation.z).abs())
+                        .max((a.rotation.x - b.rotation.x).abs() + (a.rotation.y - b.rotation.y).abs() + (a.rotation.z - b.rotation.z).abs() + (a.rotation.w - b.rotation.w).abs())
+                }
+                None => f64::INFINITY,
+            };
+            tf.compare(err, || format!("frame {}", t.child_frame_id));
+        }
+    }
+    checks.push(tf);
+
+    let mut cloud_check = Check::new("camera_cloud", 1e-6);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let fresh = capture_views(&scenario.cameras, &scenario.scene.camera_shapes(), Some(scenario.scene.table.height_m), scenario.merge_voxel_m, &mut rng)
+        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+    for (_, m) in log.typed(&topics::CAMERA_POINTS) {
+        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
+        let (pts, nrm) = m.points_normals().map_err(|e| ReplayError::Log(e.to_string()))?;
+        if pts.len() != fresh.points.len() {
+            cloud_check.compare(f64::INFINITY, || format!("{} points logged, {} recomputed", pts.len(), fresh.points.len()));
+            continue;
+        }
+        for (i, (p, n)) in pts.iter().zip(&nrm).enumerate() {
+            let q = &fresh.points[i];
+            let k = &fresh.normals[i];
+            let err = (0..3)
+                .map(|a| (p[a] as f64 - q[a]).abs().max((n[a] as f64 - k[a]).abs()))
+                .fold(0.0, f64::max);
+            cloud_check.compare(err, || format!("point {i}"));
+        }
+    }
+    checks.push(cloud_check);
+
+    let mut pose_base = Check::new("pose_base", 1e-9);
+    let mut cost_h = Check::new("cost_h", 1e-9);
+    let mut collides = Check::new("collides", 0.0);
+    let mut reachable = Check::new("reachable", 0.0);
+    let mut class = Check::new("class", 0.0);
+    for (_, m) in log.typed(&topics::GRASP_RANKING) {
+        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
+        let mut logged_h = Vec::new();
+        for c in &m.candidates {
+            let object = scenario.scene.object_index(&c.object);
+            let Some(obj) = object else {
+                logged_h.push(None);
+                continue;
+            };
+            let com_from_grasp = iso(&c.pose_object);
+            let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
+            pose_base.compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || format!("candidate {}", c.index));
+            match &scenario.task {
+                Some(task) if task.object == obj => {
+                    let motion = TaskMotion {
+                        object: task.object,
+                        trajectory: &task.trajectory,
+                        dt_secs: task.dt_secs,
+                    };
+                    let e = evaluate_grasp(&model, &mut data, &scenario.scene, &motion, &com_from_grasp, c.opening_m, &scenario.cost, &scenario.q_start)
+                        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+                    // H is only defined on a reachable path (elsewhere it sums best-effort IK).
+                    if e.path.reachable() {
+                        cost_h.compare((e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0), || {
+                            format!("candidate {}: logged H {} recomputed {}", c.index, c.cost_h, e.cost.total)
+                        });
+                    }
+                    reachable.compare(if e.path.reachable() == c.reachable { 0.0 } else { 1.0 }, || {
+                        format!("candidate {}: logged reachable={} recomputed {}", c.index, c.reachable, e.path.reachable())
+                    });
+                    collides.compare(if e.contact.collides() == c.collides { 0.0 } else { 1.0 }, || {
+                        format!("candidate {}: logged collides={} recomputed {}", c.index, c.collides, e.contact.collides())
+                    });
+                    logged_h.push(Some(if c.reachable { c.cost_h } else { f64::INFINITY }));
+                }
+                _ => logged_h.push(None),
+            }
+        }
+        let classes = classify(&logged_h);
+        for (c, k) in m.candidates.iter().zip(&classes) {
+            let want = match k {
+                GraspClass::Desired => CandidateMsg::CLASS_DESIRED,
+                GraspClass::Undesired => CandidateMsg::CLASS_UNDESIRED,
+                GraspClass::Unknown => CandidateMsg::CLASS_UNKNOWN,
+            };
+            class.compare(if want == c.grasp_class { 0.0 } else { 1.0 }, || {
+                format!("candidate {}: logged class {} recomputed {}", c.index, c.grasp_class, want)
+            });
+        }
+    }
+    checks.extend([pose_base, cost_h, reachable, collides, class]);
+    Ok(VerifyReport {
+        path: path.to_path_buf(),
+        damage,
+        checks,
+    })
+}
