@@ -261,6 +261,9 @@ fn grasp_log_helper_writes_a_complete_log() {
     let input = GraspLogInput {
         urdf: "<robot name=\"panda\"/>".into(),
         static_transforms: vec![common::transform_stamped(r, "world", "panda_link0")],
+        transforms: Some(TFMessage {
+            transforms: vec![common::transform_stamped(r, "panda_link0", "panda_link1")],
+        }),
         scene: MarkerArray {
             markers: vec![common::marker(r, 0)],
         },
@@ -283,7 +286,7 @@ fn grasp_log_helper_writes_a_complete_log() {
         stamp_nanos: 0,
     };
     let s = write_grasp_log(&path, &input).unwrap();
-    assert_eq!(s.message_count, 6);
+    assert_eq!(s.message_count, 7);
     let bytes = std::fs::read(&path).unwrap();
     common::strict_read(&bytes);
     let c = read_file(&path).unwrap();
@@ -294,6 +297,7 @@ fn grasp_log_helper_writes_a_complete_log() {
         [
             "/robot_description",
             "/tf_static",
+            "/tf",
             "/scene/markers",
             "/camera/points",
             "/grasps/candidates",
