@@ -1,31 +1,12 @@
 //! `graspcue cost`: the JSON report agrees with the library, and bad input is a usage error.
 
+mod common;
+use common::*;
+
 use graspcue_log::scenario::Scenario;
 use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
 use graspcue_model::panda::{Data, Model};
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::Command;
-
-fn graspcue(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_graspcue"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scenario_path(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("datasets/scenarios")
-        .join(name)
-        .display()
-        .to_string()
-}
 
 #[test]
 fn cost_json_reports_the_grasp_the_library_evaluates() {

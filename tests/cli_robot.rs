@@ -1,19 +1,9 @@
 //! `graspcue robot`: stable JSON fields, values consistent with each other, usage errors.
 
-use serde_json::Value;
-use std::process::Command;
+mod common;
+use common::*;
 
-fn graspcue(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_graspcue"))
-        .args(args)
-        .output()
-        .expect("graspcue runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use serde_json::Value;
 
 fn vec_of(v: &Value) -> Vec<f64> {
     v.as_array()

@@ -93,20 +93,13 @@ pub fn post_grasp_path(
             ik(model, data, &target, &prev, &options.follow)
         };
         if k > 0 && result.status != IkStatus::Converged {
-            // Try again with restarts: a solution exists, but maybe on another branch.
+            // Try again with restarts: a solution may exist on another branch.
             let retry = ik(model, data, &target, &prev, &options.first);
             if retry.status == IkStatus::Converged {
-                let jump = (retry.q - prev).amax();
-                if jump > options.max_joint_step_rad {
-                    path.issues.push(PathIssue::BranchJump {
-                        sample: k,
-                        time_secs: s.time_secs,
-                        max_joint_jump_rad: jump,
-                    });
-                }
                 result = retry;
             }
-        } else if k > 0 {
+        }
+        if k > 0 && result.status == IkStatus::Converged {
             let jump = (result.q - prev).amax();
             if jump > options.max_joint_step_rad {
                 path.issues.push(PathIssue::BranchJump {
