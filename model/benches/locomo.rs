@@ -1,12 +1,13 @@
 //! LoCoMo benchmarks: grasp generation on a 5,000-point single box and on a 4-object clutter,
-//! and the pair search with the k-d tree against the reference all-pairs loop.
+//! the pair search with the k-d tree against the reference all-pairs loop, and the collision
+//! check of the box's hypotheses against the brute-force reference.
 //!
 //! `cargo bench -p graspcue-model --bench locomo`
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::locomo::{
-    self, contact_pairs, contact_pairs_brute_force, generate, Label, LocomoParams, ParallelGripper,
-    PointCloud,
+    self, contact_pairs, contact_pairs_brute_force, free_rotations, free_rotations_brute_force,
+    generate, voxel_representatives, Label, LocomoParams, ParallelGripper, PointCloud,
 };
 use nalgebra::{Point3, Vector3};
 use std::hint::black_box;
@@ -150,6 +151,32 @@ fn bench_stages(c: &mut Criterion) {
     });
     g.bench_function("pairs_all_pairs_5000", |b| {
         b.iter(|| contact_pairs_brute_force(black_box(&single), &all, 0.002, 0.08, cos))
+    });
+    // The collision check of every (pair, rotation) hypothesis of the box with one contact
+    // candidate per 8 mm voxel (what `box_5000_candidates_8mm` runs), and the brute-force
+    // reference (every point, box and rotation) on every 100th pair.
+    let gripper = ParallelGripper::franka_hand();
+    let reps = voxel_representatives(&single, 0.008);
+    let pairs = contact_pairs(&single, &reps, 0.002, 0.08, cos);
+    let sample: Vec<(usize, usize)> = pairs.iter().step_by(100).copied().collect();
+    eprintln!(
+        "collision: {} pairs, brute force on {}",
+        pairs.len(),
+        sample.len()
+    );
+    g.bench_function("collision_all_pairs_8mm", |b| {
+        b.iter(|| free_rotations(black_box(&single), &gripper, &params, Some(0.0), &pairs).unwrap())
+    });
+    g.bench_function("collision_1pct_pairs_8mm", |b| {
+        b.iter(|| {
+            free_rotations(black_box(&single), &gripper, &params, Some(0.0), &sample).unwrap()
+        })
+    });
+    g.bench_function("collision_brute_force_1pct_pairs_8mm", |b| {
+        b.iter(|| {
+            free_rotations_brute_force(black_box(&single), &gripper, &params, Some(0.0), &sample)
+                .unwrap()
+        })
     });
     g.finish();
 }

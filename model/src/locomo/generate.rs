@@ -1,12 +1,11 @@
 //! Grasp hypothesis generation and ranking (seed 001 §II.C, eqs. (10)–(11)) and the teleop
 //! pool (SPEC.md "Grasp candidates and costs").
 
-use std::collections::BTreeMap;
-
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::cloud::{voxel_representatives, PointCloud};
-use super::gripper::{GripperBox, ParallelGripper};
+use super::collision::{rotation_table, tcp_rotation, Collider, Frame};
+use super::gripper::ParallelGripper;
 use super::index::PointIndex;
 use super::metric::{metric_with_index, pad_contact_moment, pad_point_capacity};
 use super::pairs::{cone_cos, contact_pairs, feature_frame};
@@ -58,9 +57,6 @@ pub struct GraspSet {
     pub pair_count: usize,
 }
 
-/// Edge of the cells grouping cloud points for the collision checks.
-const COLLISION_CELL_M: f64 = 0.025;
-
 /// A collision-free hypothesis, compact.
 #[derive(Clone, Copy, Debug)]
 struct Hyp {
@@ -77,260 +73,6 @@ fn hyp_order(a: &Hyp, b: &Hyp) -> std::cmp::Ordering {
         .then(a.i.cmp(&b.i))
         .then(a.j.cmp(&b.j))
         .then(a.k.cmp(&b.k))
-}
-
-/// A gripper box with its rotation-invariant bounds about the closing axis.
-#[derive(Clone, Copy)]
-struct EnvBox {
-    cx: f64,
-    cy: f64,
-    cz: f64,
-    hx: f64,
-    hy: f64,
-    hz: f64,
-    r_min: f64,
-    r_max: f64,
-}
-
-impl EnvBox {
-    fn new(b: &GripperBox) -> Self {
-        let h = b.half_extents();
-        let (x0, x1) = (b.center.x - h.x, b.center.x + h.x);
-        let (z0, z1) = (b.center.z - h.z, b.center.z + h.z);
-        // Nearest and farthest points of the (x, z) rectangle from the closing axis.
-        let nx = if x0 > 0.0 {
-            x0
-        } else if x1 < 0.0 {
-            x1
-        } else {
-            0.0
-        };
-        let nz = if z0 > 0.0 {
-            z0
-        } else if z1 < 0.0 {
-            z1
-        } else {
-            0.0
-        };
-        let fx = x0.abs().max(x1.abs());
-        let fz = z0.abs().max(z1.abs());
-        EnvBox {
-            cx: b.center.x,
-            cy: b.center.y,
-            cz: b.center.z,
-            hx: h.x,
-            hy: h.y,
-            hz: h.z,
-            r_min: (nx * nx + nz * nz).sqrt(),
-            r_max: (fx * fx + fz * fz).sqrt(),
-        }
-    }
-}
-
-/// Everything the per-pair evaluation needs, computed once per call.
-struct Context<'a> {
-    cells: &'a Cells,
-    boxes: [EnvBox; 3],
-    raw_boxes: [GripperBox; 3],
-    cs: Vec<(f64, f64)>,
-    table_min_z: Option<f64>,
-}
-
-impl Context<'_> {
-    /// The TCP rotation for the pair frame `f` and rotation `(cos, sin)`: columns
-    /// `x = cos·Zf − sin·Yf`, `y = Xf`, `z = cos·Yf + sin·Zf`.
-    fn tcp_rotation(f: &Rotation3<f64>, c: f64, s: f64) -> Matrix3<f64> {
-        let m = f.matrix();
-        let xf = m.column(0).into_owned();
-        let yf = m.column(1).into_owned();
-        let zf = m.column(2).into_owned();
-        Matrix3::from_columns(&[zf * c - yf * s, xf, yf * c + zf * s])
-    }
-
-    /// Bit k set = rotation k is free of cloud points and above the table.
-    ///
-    /// Exact, accelerated by the cells: a cell whose bounding sphere misses every box (for
-    /// all rotations, by the rotation-invariant slab and radius bounds, or for one rotation)
-    /// is skipped; one lying wholly inside a box blocks that rotation; only cells straddling a
-    /// box boundary have their points tested one by one.
-    fn free_rotations(
-        &self,
-        mid: &Point3<f64>,
-        f: &Rotation3<f64>,
-        cell_list: &[usize],
-        local: &mut Vec<[f64; 3]>,
-    ) -> u64 {
-        let n_rot = self.cs.len();
-        let all: u64 = if n_rot >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << n_rot) - 1
-        };
-        let mut blocked: u64 = 0;
-        // Table: the lowest corner of every box must stay above the plane.
-        if let Some(zmin) = self.table_min_z {
-            for (k, &(c, s)) in self.cs.iter().enumerate() {
-                let r = Self::tcp_rotation(f, c, s);
-                let row = r.row(2);
-                let low = self.raw_boxes.iter().any(|b| {
-                    let h = b.half_extents();
-                    let cz = mid.z + row.dot(&b.center.transpose());
-                    let reach = row[0].abs() * h.x + row[1].abs() * h.y + row[2].abs() * h.z;
-                    cz - reach < zmin
-                });
-                if low {
-                    blocked |= 1 << k;
-                }
-            }
-            if blocked == all {
-                return 0;
-            }
-        }
-        let m = f.matrix();
-        let xf = m.column(0).into_owned();
-        let yf = m.column(1).into_owned();
-        let zf = m.column(2).into_owned();
-        let cells = self.cells;
-        for &ci in cell_list {
-            let d = cells.centers[ci] - mid;
-            let rho = cells.radii[ci];
-            let a = d.dot(&xf);
-            let mut rel = 0u8;
-            for (bi, b) in self.boxes.iter().enumerate() {
-                if (a - b.cy).abs() <= b.hy + rho {
-                    rel |= 1 << bi;
-                }
-            }
-            if rel == 0 {
-                continue;
-            }
-            let bb = d.dot(&yf);
-            let cc = d.dot(&zf);
-            let r = (bb * bb + cc * cc).sqrt();
-            for (bi, b) in self.boxes.iter().enumerate() {
-                if rel & (1 << bi) != 0 && (r - rho > b.r_max || r + rho < b.r_min) {
-                    rel &= !(1 << bi);
-                }
-            }
-            if rel == 0 {
-                continue;
-            }
-            let mut have_local = false;
-            for (k, &(c, s)) in self.cs.iter().enumerate() {
-                if blocked & (1 << k) != 0 {
-                    continue;
-                }
-                let z = bb * c + cc * s;
-                let x = cc * c - bb * s;
-                let mut inside = false;
-                let mut undecided = 0u8;
-                for (bi, b) in self.boxes.iter().enumerate() {
-                    if rel & (1 << bi) == 0 {
-                        continue;
-                    }
-                    let dx = (x - b.cx).abs();
-                    let dy = (a - b.cy).abs();
-                    let dz = (z - b.cz).abs();
-                    if dx > b.hx + rho || dy > b.hy + rho || dz > b.hz + rho {
-                        continue;
-                    }
-                    if dx + rho <= b.hx && dy + rho <= b.hy && dz + rho <= b.hz {
-                        inside = true;
-                        break;
-                    }
-                    undecided |= 1 << bi;
-                }
-                if !inside && undecided != 0 {
-                    if !have_local {
-                        local.clear();
-                        let (s0, s1) = (cells.start[ci], cells.start[ci + 1]);
-                        for q in s0..s1 {
-                            let dq = cells.points[q] - mid;
-                            local.push([dq.dot(&xf), dq.dot(&yf), dq.dot(&zf)]);
-                        }
-                        have_local = true;
-                    }
-                    inside = local.iter().any(|&[qa, qb, qc]| {
-                        let qz = qb * c + qc * s;
-                        let qx = qc * c - qb * s;
-                        self.boxes.iter().enumerate().any(|(bi, b)| {
-                            undecided & (1 << bi) != 0
-                                && (qx - b.cx).abs() <= b.hx
-                                && (qa - b.cy).abs() <= b.hy
-                                && (qz - b.cz).abs() <= b.hz
-                        })
-                    });
-                }
-                if inside {
-                    blocked |= 1 << k;
-                }
-            }
-            if blocked == all {
-                return 0;
-            }
-        }
-        all & !blocked
-    }
-}
-
-/// The cloud grouped into cubic cells, each with a bounding sphere, for the collision checks.
-struct Cells {
-    centers: Vec<Point3<f64>>,
-    radii: Vec<f64>,
-    /// Points of cell `c` are `points[start[c]..start[c + 1]]`.
-    start: Vec<usize>,
-    points: Vec<Point3<f64>>,
-    index: PointIndex,
-    max_radius: f64,
-}
-
-impl Cells {
-    fn new(points: &[Point3<f64>], cell_m: f64) -> Self {
-        let mut map: BTreeMap<[i64; 3], Vec<usize>> = BTreeMap::new();
-        for (i, p) in points.iter().enumerate() {
-            let key = [
-                (p.x / cell_m).floor() as i64,
-                (p.y / cell_m).floor() as i64,
-                (p.z / cell_m).floor() as i64,
-            ];
-            map.entry(key).or_default().push(i);
-        }
-        let mut centers = Vec::with_capacity(map.len());
-        let mut radii = Vec::with_capacity(map.len());
-        let mut start = Vec::with_capacity(map.len() + 1);
-        let mut pts = Vec::with_capacity(points.len());
-        let mut max_radius: f64 = 0.0;
-        for idx in map.values() {
-            let mut lo = points[idx[0]].coords;
-            let mut hi = lo;
-            for &i in idx {
-                lo = lo.inf(&points[i].coords);
-                hi = hi.sup(&points[i].coords);
-            }
-            let c = Point3::from((lo + hi) * 0.5);
-            let r = idx
-                .iter()
-                .map(|&i| (points[i] - c).norm())
-                .fold(0.0, f64::max)
-                * (1.0 + 1e-12)
-                + 1e-12;
-            start.push(pts.len());
-            pts.extend(idx.iter().map(|&i| points[i]));
-            centers.push(c);
-            radii.push(r);
-            max_radius = max_radius.max(r);
-        }
-        start.push(pts.len());
-        let index = PointIndex::new(&centers);
-        Cells {
-            centers,
-            radii,
-            start,
-            points: pts,
-            index,
-            max_radius,
-        }
-    }
 }
 
 fn score_of(c: [f64; 2], params: &LocomoParams) -> f64 {
@@ -371,27 +113,8 @@ fn hypotheses(
         gripper.max_opening_m,
         cone_cos(params.friction_coefficient),
     );
-    let raw_boxes = gripper.open_boxes();
-    let n_rot = params.rotations;
-    let cs: Vec<(f64, f64)> = (0..n_rot)
-        .map(|k| {
-            let t = std::f64::consts::TAU * k as f64 / n_rot as f64;
-            (t.cos(), t.sin())
-        })
-        .collect();
-    let cells = Cells::new(&cloud.points, COLLISION_CELL_M);
-    let ctx = Context {
-        cells: &cells,
-        boxes: [
-            EnvBox::new(&raw_boxes[0]),
-            EnvBox::new(&raw_boxes[1]),
-            EnvBox::new(&raw_boxes[2]),
-        ],
-        raw_boxes,
-        cs,
-        table_min_z: table_z.map(|z| z + params.table_clearance_m),
-    };
-    let reach = gripper.bounding_radius();
+    let cs = rotation_table(params.rotations);
+    let mut collider = Collider::new(cloud, gripper, params, table_z);
     let pad_ns = pad_point_capacity(
         gripper.pad.length_m,
         gripper.pad.width_m,
@@ -399,54 +122,25 @@ fn hypotheses(
     );
 
     let mut hyps = Vec::new();
-    let mut nbrs = Vec::new();
     let mut pad_scratch = Vec::new();
-    let mut local = Vec::new();
-    let mut keyed: Vec<(f64, usize)> = Vec::new();
-    let palm_r = 0.5 * (ctx.boxes[0].r_min + ctx.boxes[0].r_max);
-    let mut current_i = usize::MAX;
     for &(i, j) in &pairs {
         let p1 = &cloud.points[i];
         let p2 = &cloud.points[j];
         let Some((mid, f)) = feature_frame(p1, &cloud.normals[i], p2) else {
             continue;
         };
-        if i != current_i {
-            // Every pair of contact i has its midpoint within max_opening/2 of p_i, so one
-            // query per first contact covers the gripper at all of them.
-            cells.index.within_unsorted(
-                p1,
-                reach + 0.5 * gripper.max_opening_m + cells.max_radius + 1e-9,
-                &mut nbrs,
-            );
-            // Likely blockers first, so fully blocked pairs stop early: the pairs of contact i
-            // close roughly along its normal, and the palm sweeps the cells at a distance of
-            // `palm_r` from that axis. (Order only affects speed; the result is exact.)
-            let n1 = cloud.normals[i].normalize();
-            keyed.clear();
-            keyed.extend(nbrs.iter().map(|&c| {
-                let d = cells.centers[c] - p1;
-                let r = (d - n1 * d.dot(&n1)).norm();
-                ((r - palm_r).abs(), c)
-            }));
-            keyed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            nbrs.clear();
-            nbrs.extend(keyed.iter().map(|&(_, c)| c));
-            current_i = i;
-        }
-        let free = ctx.free_rotations(&mid, &f, &nbrs, &mut local);
+        let free = collider.free_rotations(&Frame::new(&mid, &f));
         if free == 0 {
             continue;
         }
-        for k in 0..n_rot {
+        for (k, &(cth, sth)) in cs.iter().enumerate() {
             if free & (1 << k) == 0 {
                 continue;
             }
             let c = match params.contact_moment {
                 ContactMoment::PerPoint => [metric[i], metric[j]],
                 ContactMoment::FingerPad { depth_m } => {
-                    let (cth, sth) = ctx.cs[k];
-                    let r = Context::tcp_rotation(&f, cth, sth);
+                    let r = tcp_rotation(&f, cth, sth);
                     let xd = r.column(0).into_owned();
                     let zd = r.column(2).into_owned();
                     let mut out = [0.0; 2];
@@ -488,7 +182,7 @@ fn materialize(cloud: &PointCloud, params: &LocomoParams, h: &Hyp) -> Option<Gra
     let p2 = cloud.points[j];
     let (mid, f) = feature_frame(&p1, &cloud.normals[i], &p2)?;
     let t = std::f64::consts::TAU * k as f64 / params.rotations as f64;
-    let r = Context::tcp_rotation(&f, t.cos(), t.sin());
+    let r = tcp_rotation(&f, t.cos(), t.sin());
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
     let world_from_grasp = Isometry3::from_parts(Translation3::from(mid.coords), rot);
     let world_from_pregrasp =

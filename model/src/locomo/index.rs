@@ -82,4 +82,27 @@ impl PointIndex {
             .execute();
         out.extend(found.iter().map(|r| r.item as usize));
     }
+
+    /// Calls `f` with the index of every point within `radius` (inclusive) of `center`, in
+    /// the same order as [`PointIndex::within_unsorted`] lists them, without collecting them.
+    pub fn visit_within(&self, center: &Point3<f64>, radius: f64, mut f: impl FnMut(usize)) {
+        if !(radius.is_finite() && radius >= 0.0 && center.coords.iter().all(|v| v.is_finite())) {
+            return;
+        }
+        let q = [center.x, center.y, center.z];
+        let Some(tree) = &self.tree else {
+            let r2 = radius * radius;
+            for (i, p) in self.fallback.iter().enumerate() {
+                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                if d2 <= r2 {
+                    f(i);
+                }
+            }
+            return;
+        };
+        tree.query(&q)
+            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .unsorted()
+            .visit(|r| f(r.item as usize));
+    }
 }

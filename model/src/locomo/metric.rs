@@ -57,21 +57,23 @@ pub fn metric_with_index(
     params: &LocomoParams,
 ) -> Vec<f64> {
     let sigma_var = params.sigma_var();
-    let mut nbrs = Vec::new();
     cloud
         .points
         .iter()
         .zip(&cloud.normals)
         .map(|(p, n)| {
-            // The tree's order is fixed for a given cloud, so the sum is reproducible.
-            index.within_unsorted(p, params.rho_m, &mut nbrs);
-            let zms = if nbrs.is_empty() {
+            // The tree's order is fixed for a given cloud, so the sum is reproducible (the
+            // same order and sum as collecting `within_unsorted` and folding over it).
+            let mut sum = Vector3::zeros();
+            let mut count = 0usize;
+            index.visit_within(p, params.rho_m, |j| {
+                sum += cloud.points[j].coords;
+                count += 1;
+            });
+            let zms = if count == 0 {
                 Vector3::zeros()
             } else {
-                let sum = nbrs
-                    .iter()
-                    .fold(Vector3::zeros(), |s, &j| s + cloud.points[j].coords);
-                sum / nbrs.len() as f64 - p.coords
+                sum / count as f64 - p.coords
             };
             let nn = n.normalize();
             locomo_value(&zms_error(&zms, &nn), sigma_var)

@@ -10,7 +10,8 @@
 //!    [`contact_pairs_brute_force`]), force closure with a `atan(mu)` friction cone;
 //! 3. `rotations` gripper orientations about the closing axis, rejected when the open gripper
 //!    (palm and finger boxes of a [`ParallelGripper`]) contains a cloud point or reaches below
-//!    the table;
+//!    the table ([`collision`]: a bounding-volume hierarchy with exact point tests, equal to
+//!    the brute-force [`free_rotations_brute_force`]);
 //! 4. score `R = k · Π C_i^{w_i}` (eq. (11)), with `C_i` the contact point's `C` (the reference
 //!    code) or the finger contact moment of eq. (10) ([`ContactMoment::FingerPad`]);
 //! 5. the teleop pool: pose-space non-maximum suppression and a top-K cap.
@@ -22,6 +23,7 @@
 //! descending, then contact indices, then rotation index).
 
 pub mod cloud;
+pub mod collision;
 pub mod generate;
 pub mod gripper;
 pub mod index;
@@ -30,6 +32,7 @@ pub mod pairs;
 pub mod rerank;
 
 pub use cloud::{voxel_downsample, voxel_representatives, Label, PointCloud};
+pub use collision::{free_rotations, free_rotations_brute_force};
 pub use generate::{
     attach_object_frames, generate, generate_raw, Contact, GraspCandidate, GraspSet,
 };
