@@ -10,13 +10,13 @@
 //! open boxes ([`ParallelGripper::open_boxes`], boundary included). Rotation `k` is also
 //! blocked when the lowest corner of a box is below `table_z + table_clearance_m`.
 //!
-//! The accelerated check ([`Collider`]) computes exactly that set with the same floating-point
-//! expressions for every point it tests; it only avoids testing points that provably cannot
-//! change the answer:
+//! The accelerated check (`Collider`, behind [`free_rotations`]) computes exactly that set
+//! with the same floating-point expressions for every point it tests; it only avoids testing
+//! points that provably cannot change the answer:
 //! - the table test runs first (no cloud needed);
-//! - each rotation remembers the last point that blocked it (its *witness*), which usually
-//!   blocks the next pair too, as consecutive pairs share the first contact and have nearby
-//!   second contacts;
+//! - each rotation remembers the last two points that blocked it (its *witnesses*), tried
+//!   first with those of the neighbouring rotations: they usually block the next pair too, as
+//!   consecutive pairs share the first contact and have nearby second contacts;
 //! - the cloud points sit in a bounding-volume hierarchy (median splits, axis-aligned bounds,
 //!   at most 8 points per leaf); for each rotation still open, a traversal drops a node for a
 //!   box when the separating-axis test on the world axes or on the box's axes separates them,
@@ -353,14 +353,17 @@ impl Collider {
                 return 0;
             }
         }
-        // Witnesses: the last blockers of each rotation.
+        // Witnesses: the last blockers of this rotation and of its neighbours.
         let mut open = all & !blocked;
         while open != 0 {
             let k = open.trailing_zeros() as usize;
             open &= open - 1;
             let w = self.witness[k];
-            if (w[0] != u32::MAX && self.point_blocks(fr, w[0] as usize, k))
-                || (w[1] != u32::MAX && self.point_blocks(fr, w[1] as usize, k))
+            let wp = self.witness[(k + n_rot - 1) % n_rot];
+            let wn = self.witness[(k + 1) % n_rot];
+            if [w[0], w[1], wp[0], wn[0], wp[1], wn[1]]
+                .iter()
+                .any(|&q| q != u32::MAX && self.point_blocks(fr, q as usize, k))
             {
                 blocked |= 1 << k;
             }
@@ -497,7 +500,7 @@ fn check_inputs(
 
 /// For each ordered pair `(i, j)` of cloud indices, the bit mask of collision-free rotations
 /// (bit `k` set = rotation `k` of `params.rotations` is free of cloud points and above the
-/// table), as [`super::generate`] uses them; 0 when the pair has no feature frame. The
+/// table), as [`generate`](super::generate()) uses them; 0 when the pair has no feature frame. The
 /// accelerated check; equal to [`free_rotations_brute_force`].
 pub fn free_rotations(
     cloud: &PointCloud,
