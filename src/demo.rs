@@ -44,14 +44,24 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
             failed.push(log.display().to_string());
         }
         verify_text.push_str(&verified.to_text());
-        println!("{}: {} candidates, log {}, verify {}", scenario.file.name, plan.candidates.len(), log.display(), if verified.passed() { "ok" } else { "FAILED" });
+        println!(
+            "{}: {} candidates, log {}, verify {}",
+            scenario.file.name,
+            plan.candidates.len(),
+            log.display(),
+            if verified.passed() { "ok" } else { "FAILED" }
+        );
         logs.push(log);
     }
     let summaries = logs
         .iter()
         .map(|l| graspcue_analyze::grasp_pool::summarize(l))
         .collect::<std::result::Result<Vec<_>, _>>()?;
-    let _ = writeln!(report, "## Teleop pools\n\n{}", graspcue_analyze::grasp_pool::markdown(&summaries));
+    let _ = writeln!(
+        report,
+        "## Teleop pools\n\n{}",
+        graspcue_analyze::grasp_pool::markdown(&summaries)
+    );
     let _ = writeln!(report, "## Verification\n\n```\n{verify_text}```\n");
     let _ = writeln!(
         report,
@@ -60,7 +70,8 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
          directly in Rerun (`rerun FILE.mcap`) and Foxglove.\n"
     );
     let report_path = out.join("report.md");
-    std::fs::write(&report_path, report).with_context(|| format!("writing {}", report_path.display()))?;
+    std::fs::write(&report_path, report)
+        .with_context(|| format!("writing {}", report_path.display()))?;
     println!("wrote {}", report_path.display());
     if !failed.is_empty() {
         return Err(ChecksFailed(format!("verification failed for {}", failed.join(", "))).into());

@@ -11,14 +11,14 @@ use graspcue_log::mcap_write::RunMetadata;
 use graspcue_record::grasps::{plan_grasps, GraspPlan};
 
 mod demo;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use std::io::Write;
 use graspcue_log::robot_state::RobotState;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
 use graspcue_model::panda::{JointVector, Model, NQ};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -289,7 +289,12 @@ pub(crate) fn grasps_log_input(
     Ok(GraspLogInput {
         urdf: graspcue_log::urdf::panda_urdf(&model),
         static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
-        transforms: Some(grasp_report::robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0)),
+        transforms: Some(grasp_report::robot_transforms(
+            &model,
+            &scenario.q_start,
+            model.finger_opening_m,
+            0,
+        )),
         scene: grasp_report::scene_markers(&scenario.scene, 0),
         cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
         candidates,
@@ -311,7 +316,13 @@ pub(crate) fn grasps_log_input(
     })
 }
 
-fn grasps(scenario_path: &Path, json: bool, top: Option<usize>, out: Option<&Path>, seed: Option<u64>) -> Result<()> {
+fn grasps(
+    scenario_path: &Path,
+    json: bool,
+    top: Option<usize>,
+    out: Option<&Path>,
+    seed: Option<u64>,
+) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     let seed = seed.unwrap_or(scenario.seed);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -407,9 +418,17 @@ fn run(cli: Cli) -> Result<()> {
         Command::Recover { input, output } => {
             let damage = graspcue_log::mcap_read::recover(&input, &output)?;
             if damage.is_empty() {
-                println!("{}: no damage; {} is a clean copy", input.display(), output.display());
+                println!(
+                    "{}: no damage; {} is a clean copy",
+                    input.display(),
+                    output.display()
+                );
             } else {
-                println!("{}: recovered into {}; {damage}", input.display(), output.display());
+                println!(
+                    "{}: recovered into {}; {damage}",
+                    input.display(),
+                    output.display()
+                );
             }
             Ok(())
         }

@@ -2,10 +2,17 @@
 
 #[test]
 fn readme_lists_every_topic() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     for t in graspcue_log::topics::TOPICS {
-        let row = readme.lines().find(|l| l.starts_with(&format!("| `{}", t.name)));
+        let row = readme
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{}", t.name)));
         let row = row.unwrap_or_else(|| panic!("README lists no topic {}", t.name));
-        assert!(row.contains(t.type_name), "{row} should name {}", t.type_name);
+        assert!(
+            row.contains(t.type_name),
+            "{row} should name {}",
+            t.type_name
+        );
     }
 }

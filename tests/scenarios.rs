@@ -544,3 +544,42 @@ fn cost_is_the_sum_of_eq2_over_samples() {
     }
     assert!((total - e.cost.total).abs() < 1e-9 * total);
 }
+
+#[test]
+fn task2_locomo_finds_candidates_on_both_bars() {
+    use graspcue_model::camera::capture_views;
+    use graspcue_model::locomo::{attach_object_frames, generate, ParallelGripper};
+    use rand::SeedableRng;
+    let s = scenario("task2.toml");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
+    let cloud = capture_views(
+        &s.cameras,
+        &s.scene.camera_shapes(),
+        Some(0.0),
+        s.merge_voxel_m,
+        &mut rng,
+    )
+    .unwrap();
+    let mut params = s.locomo;
+    params.pool.top_k = 10_000;
+    let set = generate(&cloud, &ParallelGripper::franka_hand(), &params, Some(0.0)).unwrap();
+    let mut cands = set.candidates;
+    attach_object_frames(&mut cands, &s.scene.object_frames());
+    // The bars in the object frame (task2.toml): vertical bar centred at x = -0.0232 (0.03 wide,
+    // 0.18 long in y), horizontal bar at y = -0.0193 (0.03 wide) from the vertical bar to x = 0.0918.
+    let (mut vertical, mut horizontal) = (0, 0);
+    for c in &cands {
+        assert_eq!(c.object, Some(0), "objects_only keeps contacts on the h");
+        let p = c.object_from_grasp.unwrap().translation.vector;
+        if (p.x + 0.0232).abs() <= 0.016 && (p.y - 0.0107).abs() <= 0.091 {
+            vertical += 1;
+        } else if p.x > 0.0 && p.x <= 0.0918 && (p.y + 0.0193).abs() <= 0.016 {
+            horizontal += 1;
+        }
+    }
+    assert!(
+        vertical > 0 && horizontal > 0,
+        "vertical {vertical}, horizontal {horizontal} of {}",
+        cands.len()
+    );
+}

@@ -54,7 +54,8 @@ fn urdf_kinematics_match_the_model_at_random_configurations() {
     assert_eq!(robot.tag_name().name(), "robot");
     let nums = |s: &str| -> Vec<f64> { s.split_whitespace().map(|x| x.parse().unwrap()).collect() };
     // child link -> (parent link, joint origin, axis, joint name)
-    let mut joints: BTreeMap<String, (String, Isometry3<f64>, Option<Vector3<f64>>, String)> = BTreeMap::new();
+    let mut joints: BTreeMap<String, (String, Isometry3<f64>, Option<Vector3<f64>>, String)> =
+        BTreeMap::new();
     for j in robot.children().filter(|n| n.has_tag_name("joint")) {
         let child = |tag: &str| j.children().find(|n| n.has_tag_name(tag));
         let origin = child("origin").unwrap();
@@ -67,35 +68,60 @@ fn urdf_kinematics_match_the_model_at_random_configurations() {
         let axis = (j.attribute("type") == Some("revolute"))
             .then(|| Vector3::from_vec(nums(child("axis").unwrap().attribute("xyz").unwrap())));
         joints.insert(
-            child("child").unwrap().attribute("link").unwrap().to_string(),
-            (child("parent").unwrap().attribute("link").unwrap().to_string(), pose, axis, j.attribute("name").unwrap().to_string()),
+            child("child")
+                .unwrap()
+                .attribute("link")
+                .unwrap()
+                .to_string(),
+            (
+                child("parent")
+                    .unwrap()
+                    .attribute("link")
+                    .unwrap()
+                    .to_string(),
+                pose,
+                axis,
+                j.attribute("name").unwrap().to_string(),
+            ),
         );
     }
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     for _ in 0..50 {
-        let q = JointVector::from_fn(|i, _| rng.random_range(model.q_min_rad[i]..model.q_max_rad[i]));
-        let angle: BTreeMap<String, f64> = (0..7).map(|i| (format!("panda_joint{}", i + 1), q[i])).collect();
+        let q =
+            JointVector::from_fn(|i, _| rng.random_range(model.q_min_rad[i]..model.q_max_rad[i]));
+        let angle: BTreeMap<String, f64> = (0..7)
+            .map(|i| (format!("panda_joint{}", i + 1), q[i]))
+            .collect();
         let world_from = |link: &str| -> Isometry3<f64> {
             let mut chain = Vec::new();
             let mut cur = link.to_string();
             while let Some((parent, origin, axis, name)) = joints.get(&cur) {
                 let motion = match axis {
-                    Some(a) => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_normalize(*a), angle[name])),
+                    Some(a) => Isometry3::from_parts(
+                        Translation3::identity(),
+                        UnitQuaternion::from_axis_angle(&Unit::new_normalize(*a), angle[name]),
+                    ),
                     None => Isometry3::identity(),
                 };
                 chain.push(origin * motion);
                 cur = parent.clone();
             }
             assert_eq!(cur, "panda_link0");
-            chain.iter().rev().fold(Isometry3::identity(), |acc, t| acc * t)
+            chain
+                .iter()
+                .rev()
+                .fold(Isometry3::identity(), |acc, t| acc * t)
         };
         fk(&model, &mut data, &q);
         for frame in FrameId::ALL {
             let want = data.world_from(frame).to_isometry();
             let got = world_from(&frame.name());
-            assert!((got.translation.vector - want.translation.vector).norm() < 1e-8, "{frame:?}");
+            assert!(
+                (got.translation.vector - want.translation.vector).norm() < 1e-8,
+                "{frame:?}"
+            );
             assert!(got.rotation.angle_to(&want.rotation) < 1e-8, "{frame:?}");
         }
     }

@@ -37,7 +37,11 @@ fn stats(c: &[&GraspCandidate]) -> ClassStats {
     ClassStats {
         count,
         collisions: c.iter().filter(|g| g.collides).count(),
-        mean_h: if count == 0 { f64::NAN } else { c.iter().map(|g| g.cost_h).sum::<f64>() / count as f64 },
+        mean_h: if count == 0 {
+            f64::NAN
+        } else {
+            c.iter().map(|g| g.cost_h).sum::<f64>() / count as f64
+        },
     }
 }
 
@@ -53,8 +57,16 @@ pub fn summarize(path: &Path) -> Result<PoolSummary, AnalyzeError> {
         .into_iter()
         .filter_map(|(_, m)| m.ok())
         .next_back()
-        .ok_or_else(|| AnalyzeError::Missing(format!("{}: no /grasps/ranking message", path.display())))?;
-    let by = |k: u8| ranking.candidates.iter().filter(|c| c.grasp_class == k).collect::<Vec<_>>();
+        .ok_or_else(|| {
+            AnalyzeError::Missing(format!("{}: no /grasps/ranking message", path.display()))
+        })?;
+    let by = |k: u8| {
+        ranking
+            .candidates
+            .iter()
+            .filter(|c| c.grasp_class == k)
+            .collect::<Vec<_>>()
+    };
     Ok(PoolSummary {
         path: path.to_path_buf(),
         scenario,
@@ -63,7 +75,10 @@ pub fn summarize(path: &Path) -> Result<PoolSummary, AnalyzeError> {
         desired: stats(&by(GraspCandidate::CLASS_DESIRED)),
         undesired: stats(&by(GraspCandidate::CLASS_UNDESIRED)),
         unknown: by(GraspCandidate::CLASS_UNKNOWN).len(),
-        best: ranking.candidates.first().map(|c| (c.grasp_class, c.collides)),
+        best: ranking
+            .candidates
+            .first()
+            .map(|c| (c.grasp_class, c.collides)),
     })
 }
 

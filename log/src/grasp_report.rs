@@ -14,8 +14,9 @@
 //!   `reachable`.
 
 use crate::msgs::{
-    ColorRGBA, GraspCandidate as GraspCandidateMsg, GraspRanking, Header, Marker, MarkerArray, Point,
-    PointCloud2, Pose, PoseArray, Quaternion, TFMessage, Transform, TransformStamped, Vector3 as Vector3Msg,
+    ColorRGBA, GraspCandidate as GraspCandidateMsg, GraspRanking, Header, Marker, MarkerArray,
+    Point, PointCloud2, Pose, PoseArray, Quaternion, TFMessage, Transform, TransformStamped,
+    Vector3 as Vector3Msg,
 };
 use graspcue_model::camera::DepthCamera;
 use graspcue_model::evaluate::{CandidateEvaluation, GraspClass};
@@ -112,7 +113,11 @@ impl GraspReport<'_> {
         for i in 0..n {
             let c = &self.candidates[i];
             let eval = self.evaluations.get(i).and_then(|e| e.as_ref());
-            let object = c.object.and_then(|o| self.scene.objects.get(o)).map(|o| o.name.as_str()).unwrap_or("-");
+            let object = c
+                .object
+                .and_then(|o| self.scene.objects.get(o))
+                .map(|o| o.name.as_str())
+                .unwrap_or("-");
             let pose = c
                 .object_from_grasp
                 .map(|p| {
@@ -130,10 +135,17 @@ impl GraspReport<'_> {
                 object,
                 c.score,
                 c.opening_m,
-                eval.map(|e| format!("{:.3}", e.cost_h)).unwrap_or_else(|| "-".into()),
-                eval.map(|e| if e.collision.is_some() { "yes" } else { "no" }).unwrap_or("-"),
-                self.classes.get(i).copied().unwrap_or(GraspClass::Unknown).as_str(),
-                eval.map(|e| if e.reachable { "yes" } else { "no" }).unwrap_or("-"),
+                eval.map(|e| format!("{:.3}", e.cost_h))
+                    .unwrap_or_else(|| "-".into()),
+                eval.map(|e| if e.collision.is_some() { "yes" } else { "no" })
+                    .unwrap_or("-"),
+                self.classes
+                    .get(i)
+                    .copied()
+                    .unwrap_or(GraspClass::Unknown)
+                    .as_str(),
+                eval.map(|e| if e.reachable { "yes" } else { "no" })
+                    .unwrap_or("-"),
                 pose
             );
         }
@@ -143,7 +155,11 @@ impl GraspReport<'_> {
     /// `/grasps/candidates` and `/grasps/ranking` messages.
     pub fn ranking(&self, stamp_nanos: u64) -> (PoseArray, GraspRanking) {
         let header = Header::new(stamp_nanos, BASE_FRAME);
-        let poses = self.candidates.iter().map(|c| pose_msg(&c.world_from_grasp)).collect();
+        let poses = self
+            .candidates
+            .iter()
+            .map(|c| pose_msg(&c.world_from_grasp))
+            .collect();
         let candidates = self
             .candidates
             .iter()
@@ -163,7 +179,11 @@ impl GraspReport<'_> {
                         .map(|o| o.name.clone())
                         .unwrap_or_default(),
                     pose_base: pose_msg(&c.world_from_grasp),
-                    pose_object: c.object_from_grasp.as_ref().map(pose_msg).unwrap_or_default(),
+                    pose_object: c
+                        .object_from_grasp
+                        .as_ref()
+                        .map(pose_msg)
+                        .unwrap_or_default(),
                     pre_grasp: pose_msg(&c.world_from_pregrasp),
                     contacts: c.contacts.map(|k| point_msg(&k.point)),
                     normals: c.contacts.map(|k| vector_msg(&k.normal)),
@@ -210,14 +230,27 @@ pub fn pose_msg(p: &Isometry3<f64>) -> Pose {
 }
 
 fn point_msg(p: &Point3<f64>) -> Point {
-    Point { x: p.x, y: p.y, z: p.z }
+    Point {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    }
 }
 
 fn vector_msg(v: &Vector3<f64>) -> Vector3Msg {
-    Vector3Msg { x: v.x, y: v.y, z: v.z }
+    Vector3Msg {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
 }
 
-fn transform_stamped(stamp_nanos: u64, parent: &str, child: &str, p: &Isometry3<f64>) -> TransformStamped {
+fn transform_stamped(
+    stamp_nanos: u64,
+    parent: &str,
+    child: &str,
+    p: &Isometry3<f64>,
+) -> TransformStamped {
     let q = p.rotation.quaternion();
     TransformStamped {
         header: Header::new(stamp_nanos, parent),
@@ -240,7 +273,12 @@ fn transform_stamped(stamp_nanos: u64, parent: &str, child: &str, p: &Isometry3<
 
 /// The robot's frames at `q` as the URDF's parent → child transforms (so a URDF viewer places
 /// every link), plus the fingers at half the opening each.
-pub fn robot_transforms(model: &Model, q: &JointVector, opening_m: f64, stamp_nanos: u64) -> TFMessage {
+pub fn robot_transforms(
+    model: &Model,
+    q: &JointVector,
+    opening_m: f64,
+    stamp_nanos: u64,
+) -> TFMessage {
     let mut data = Data::new(model);
     fk(model, &mut data, q);
     let mut transforms = Vec::new();
@@ -248,15 +286,45 @@ pub fn robot_transforms(model: &Model, q: &JointVector, opening_m: f64, stamp_na
     for i in 1..=7 {
         let child = data.world_from_link(i);
         let rel = parent.inverse().compose(&child).to_isometry();
-        transforms.push(transform_stamped(stamp_nanos, &format!("panda_link{}", i - 1), &format!("panda_link{i}"), &rel));
+        transforms.push(transform_stamped(
+            stamp_nanos,
+            &format!("panda_link{}", i - 1),
+            &format!("panda_link{i}"),
+            &rel,
+        ));
         parent = child;
     }
-    transforms.push(transform_stamped(stamp_nanos, "panda_link7", "panda_link8", &model.link7_from_flange.to_isometry()));
-    transforms.push(transform_stamped(stamp_nanos, "panda_link8", "panda_hand", &model.flange_from_hand.to_isometry()));
-    transforms.push(transform_stamped(stamp_nanos, "panda_hand", "panda_hand_tcp", &model.hand_from_tcp.to_isometry()));
+    transforms.push(transform_stamped(
+        stamp_nanos,
+        "panda_link7",
+        "panda_link8",
+        &model.link7_from_flange.to_isometry(),
+    ));
+    transforms.push(transform_stamped(
+        stamp_nanos,
+        "panda_link8",
+        "panda_hand",
+        &model.flange_from_hand.to_isometry(),
+    ));
+    transforms.push(transform_stamped(
+        stamp_nanos,
+        "panda_hand",
+        "panda_hand_tcp",
+        &model.hand_from_tcp.to_isometry(),
+    ));
     let z = graspcue_model::panda::FINGER_JOINT_Z_M;
-    transforms.push(transform_stamped(stamp_nanos, "panda_hand", "panda_leftfinger", &Isometry3::translation(0.0, opening_m / 2.0, z)));
-    transforms.push(transform_stamped(stamp_nanos, "panda_hand", "panda_rightfinger", &Isometry3::translation(0.0, -opening_m / 2.0, z)));
+    transforms.push(transform_stamped(
+        stamp_nanos,
+        "panda_hand",
+        "panda_leftfinger",
+        &Isometry3::translation(0.0, opening_m / 2.0, z),
+    ));
+    transforms.push(transform_stamped(
+        stamp_nanos,
+        "panda_hand",
+        "panda_rightfinger",
+        &Isometry3::translation(0.0, -opening_m / 2.0, z),
+    ));
     TFMessage { transforms }
 }
 
@@ -265,7 +333,14 @@ pub fn camera_transforms(cameras: &[DepthCamera], stamp_nanos: u64) -> Vec<Trans
     cameras
         .iter()
         .enumerate()
-        .map(|(k, c)| transform_stamped(stamp_nanos, BASE_FRAME, &format!("camera_{k}_optical"), &c.world_from_camera))
+        .map(|(k, c)| {
+            transform_stamped(
+                stamp_nanos,
+                BASE_FRAME,
+                &format!("camera_{k}_optical"),
+                &c.world_from_camera,
+            )
+        })
         .collect()
 }
 
@@ -285,7 +360,11 @@ pub fn scene_markers(scene: &Scene, stamp_nanos: u64) -> MarkerArray {
         id: 0,
         r#type: Marker::CUBE,
         action: Marker::ADD,
-        pose: pose_msg(&Isometry3::translation(t.center_xy_m[0], t.center_xy_m[1], t.height_m - 0.01)),
+        pose: pose_msg(&Isometry3::translation(
+            t.center_xy_m[0],
+            t.center_xy_m[1],
+            t.height_m - 0.01,
+        )),
         scale: Vector3Msg {
             x: t.size_xy_m[0],
             y: t.size_xy_m[1],
@@ -311,7 +390,11 @@ pub fn scene_markers(scene: &Scene, stamp_nanos: u64) -> MarkerArray {
             r#type: Marker::TRIANGLE_LIST,
             action: Marker::ADD,
             pose: pose_msg(&Isometry3::identity()),
-            scale: Vector3Msg { x: 1.0, y: 1.0, z: 1.0 },
+            scale: Vector3Msg {
+                x: 1.0,
+                y: 1.0,
+                z: 1.0,
+            },
             color: color(0.85, 0.2, 0.2, 0.8),
             points,
             ..Default::default()
@@ -360,7 +443,15 @@ pub fn scene_markers(scene: &Scene, stamp_nanos: u64) -> MarkerArray {
 
 /// The cloud as PointCloud2 (`x y z normal_x normal_y normal_z`, float32) in the base frame.
 pub fn cloud_msg(cloud: &PointCloud, stamp_nanos: u64) -> crate::Result<PointCloud2> {
-    let pts: Vec<[f32; 3]> = cloud.points.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
-    let nrm: Vec<[f32; 3]> = cloud.normals.iter().map(|n| [n.x as f32, n.y as f32, n.z as f32]).collect();
+    let pts: Vec<[f32; 3]> = cloud
+        .points
+        .iter()
+        .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+        .collect();
+    let nrm: Vec<[f32; 3]> = cloud
+        .normals
+        .iter()
+        .map(|n| [n.x as f32, n.y as f32, n.z as f32])
+        .collect();
     PointCloud2::from_points_normals(Header::new(stamp_nanos, BASE_FRAME), &pts, &nrm)
 }

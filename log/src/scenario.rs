@@ -70,6 +70,7 @@
 //! rotations = 10                      # orientations about the closing axis
 //! candidate_voxel_m = 0.008           # one contact candidate per voxel (omit: every point)
 //! finger_pad = false                  # eq. (10) pad moment instead of the per-point value
+//! objects_only = true                 # contacts only on object points (obstacles still block)
 //! nms_translation_m = 0.01            # teleop pool: pose-space non-maximum suppression ...
 //! nms_rotation_rad = 0.2618
 //! top_k = 64                          # ... and a cap
@@ -135,11 +136,26 @@ pub struct ScenarioFile {
     pub grasps: Vec<GraspSection>,
     #[serde(default)]
     pub camera: Option<CameraSection>,
-    #[serde(default)]
+    #[serde(default = "default_locomo_section")]
     pub locomo: LocomoSection,
     /// Seed of the run's one RNG (camera noise, operator); default 1.
     #[serde(default = "default_seed")]
     pub seed: u64,
+}
+
+fn default_locomo_section() -> LocomoSection {
+    LocomoSection {
+        resolution_m: None,
+        rho_m: None,
+        friction_coefficient: None,
+        rotations: None,
+        candidate_voxel_m: None,
+        finger_pad: false,
+        objects_only: true,
+        nms_translation_m: None,
+        nms_rotation_rad: None,
+        top_k: None,
+    }
 }
 
 fn default_seed() -> u64 {
@@ -195,7 +211,11 @@ pub struct ViewSection {
     pub look_at_m: [f64; 3],
 }
 
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+fn default_true() -> bool {
+    true
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LocomoSection {
     pub resolution_m: Option<f64>,
@@ -205,6 +225,9 @@ pub struct LocomoSection {
     pub candidate_voxel_m: Option<f64>,
     #[serde(default)]
     pub finger_pad: bool,
+    /// Contacts only on object points (default true: the camera's labels segment the scene).
+    #[serde(default = "default_true")]
+    pub objects_only: bool,
     pub nms_translation_m: Option<f64>,
     pub nms_rotation_rad: Option<f64>,
     pub top_k: Option<usize>,
@@ -513,6 +536,7 @@ fn locomo_params(v: &Validator<'_>, s: &LocomoSection) -> Result<LocomoParams, S
         p.rotations = x;
     }
     p.candidate_voxel_m = s.candidate_voxel_m;
+    p.objects_only = s.objects_only;
     if s.finger_pad {
         p.contact_moment = ContactMoment::FingerPad {
             depth_m: p.resolution_m,

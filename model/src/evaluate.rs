@@ -102,7 +102,12 @@ pub struct CandidateEvaluation {
 
 /// The median-`H` classes of seed 000 §II.C.
 pub fn classify(costs: &[Option<f64>]) -> Vec<GraspClass> {
-    let mut known: Vec<f64> = costs.iter().flatten().copied().filter(|h| !h.is_nan()).collect();
+    let mut known: Vec<f64> = costs
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|h| !h.is_nan())
+        .collect();
     known.sort_by(f64::total_cmp);
     let median = match known.len() {
         0 => return vec![GraspClass::Unknown; costs.len()],

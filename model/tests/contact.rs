@@ -49,18 +49,36 @@ fn contact_distances_agree_with_sampled_capsules() {
     fk(&model, &mut data, &q);
     // A box beside the elbow, 3 cm clear of its capsule surface along +y... and one through it.
     let elbow = data.world_from_link(4).translation;
-    let near = Polytope::from_box(&Isometry3::translation(elbow.x, elbow.y + 0.2, elbow.z), &Vector3::new(0.05, 0.05, 0.05)).unwrap();
-    let through = Polytope::from_box(&Isometry3::translation(elbow.x, elbow.y, elbow.z), &Vector3::new(0.03, 0.03, 0.03)).unwrap();
+    let near = Polytope::from_box(
+        &Isometry3::translation(elbow.x, elbow.y + 0.2, elbow.z),
+        &Vector3::new(0.05, 0.05, 0.05),
+    )
+    .unwrap();
+    let through = Polytope::from_box(
+        &Isometry3::translation(elbow.x, elbow.y, elbow.z),
+        &Vector3::new(0.03, 0.03, 0.03),
+    )
+    .unwrap();
     // Only the arm: hand boxes far from both boxes are checked too, but the nearest is a capsule.
     let scene = scene_with(vec![("near", near.clone()), ("through", through)]);
     let report = check_path(&model, &mut data, &scene, None, &[0.0], &[q], &[], 0.04);
     fk(&model, &mut data, &q);
     let sampled = sampled_distance(&model, &data, &near);
     assert!(sampled > 0.01, "the near box is clear: {sampled}");
-    assert!((report.nearest_m[0] - sampled).abs() < 1e-4, "parry {} vs sampled {sampled}", report.nearest_m[0]);
-    let first = report.first.expect("the box through the elbow is a contact");
+    assert!(
+        (report.nearest_m[0] - sampled).abs() < 1e-4,
+        "parry {} vs sampled {sampled}",
+        report.nearest_m[0]
+    );
+    let first = report
+        .first
+        .expect("the box through the elbow is a contact");
     assert_eq!(first.obstacle, "through");
-    assert!(first.link.starts_with("panda_link3") || first.link.starts_with("panda_link4"), "{}", first.link);
+    assert!(
+        first.link.starts_with("panda_link3") || first.link.starts_with("panda_link4"),
+        "{}",
+        first.link
+    );
     assert!(first.depth_m > 0.03, "depth {}", first.depth_m);
     assert_eq!(report.nearest_m[1], 0.0);
 }
@@ -73,17 +91,35 @@ fn table_contact_is_reported_when_the_hand_goes_below_it() {
     // Straight down from the ready pose: the TCP at z = 0.4869 - dz.
     let q0 = Model::q_ready();
     fk(&model, &mut data, &q0);
-    let start = data.world_from(graspcue_model::panda::FrameId::Tcp).to_isometry();
+    let start = data
+        .world_from(graspcue_model::panda::FrameId::Tcp)
+        .to_isometry();
     let wp = |t: f64, dz: f64| Waypoint {
         time_secs: t,
         world_from_com: Isometry3::translation(0.0, 0.0, -dz) * start,
     };
     let traj = Trajectory::new(vec![wp(0.0, 0.0), wp(2.0, 0.5)]).unwrap();
     let samples = traj.sample(0.05).unwrap();
-    let path = post_grasp_path(&model, &mut data, &samples, &Isometry3::identity(), &q0, &PathOptions::default());
+    let path = post_grasp_path(
+        &model,
+        &mut data,
+        &samples,
+        &Isometry3::identity(),
+        &q0,
+        &PathOptions::default(),
+    );
     assert!(path.reachable(), "{:?}", path.issues);
     let coms: Vec<_> = samples.iter().map(|s| s.world_from_com).collect();
-    let report = check_path(&model, &mut data, &scene, None, &path.times_secs, &path.q, &coms, 0.04);
+    let report = check_path(
+        &model,
+        &mut data,
+        &scene,
+        None,
+        &path.times_secs,
+        &path.q,
+        &coms,
+        0.04,
+    );
     let first = report.first.expect("the fingers reach the table");
     assert_eq!(first.obstacle, "table");
     assert!(first.link.starts_with("panda_hand"), "{}", first.link);
@@ -91,7 +127,10 @@ fn table_contact_is_reported_when_the_hand_goes_below_it() {
     // they touch when the TCP is 0.009 m above the table.
     let tcp_z = path.world_from_tcp[first.sample].translation.z;
     let prev_z = path.world_from_tcp[first.sample - 1].translation.z;
-    assert!(tcp_z <= 0.009 + 1e-9 && prev_z > 0.009, "contact at TCP z {tcp_z}, before {prev_z}");
+    assert!(
+        tcp_z <= 0.009 + 1e-9 && prev_z > 0.009,
+        "contact at TCP z {tcp_z}, before {prev_z}"
+    );
     assert!((first.depth_m - (0.009 - tcp_z)).abs() < 1e-6);
 }
 
@@ -103,7 +142,10 @@ fn branch_jumps_are_reported() {
     let mut data = Data::new(&model);
     let wp = |t: f64, y: f64| Waypoint {
         time_secs: t,
-        world_from_com: Isometry3::from_parts(nalgebra::Translation3::new(0.5, y, 0.2), UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0)),
+        world_from_com: Isometry3::from_parts(
+            nalgebra::Translation3::new(0.5, y, 0.2),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+        ),
     };
     let traj = Trajectory::new(vec![wp(0.0, -0.2), wp(1.0, 0.2)]).unwrap();
     let samples = traj.sample(0.1).unwrap();
@@ -111,9 +153,27 @@ fn branch_jumps_are_reported() {
         max_joint_step_rad: 1e-4,
         ..PathOptions::default()
     };
-    let path = post_grasp_path(&model, &mut data, &samples, &Isometry3::identity(), &Model::q_ready(), &strict);
-    let jumps: Vec<_> = path.issues.iter().filter(|i| matches!(i, PathIssue::BranchJump { .. })).collect();
+    let path = post_grasp_path(
+        &model,
+        &mut data,
+        &samples,
+        &Isometry3::identity(),
+        &Model::q_ready(),
+        &strict,
+    );
+    let jumps: Vec<_> = path
+        .issues
+        .iter()
+        .filter(|i| matches!(i, PathIssue::BranchJump { .. }))
+        .collect();
     assert_eq!(jumps.len(), samples.len() - 1);
-    let relaxed = post_grasp_path(&model, &mut data, &samples, &Isometry3::identity(), &Model::q_ready(), &PathOptions::default());
+    let relaxed = post_grasp_path(
+        &model,
+        &mut data,
+        &samples,
+        &Isometry3::identity(),
+        &Model::q_ready(),
+        &PathOptions::default(),
+    );
     assert!(relaxed.reachable());
 }

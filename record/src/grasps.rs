@@ -6,8 +6,12 @@ use crate::RecordError;
 use graspcue_log::grasp_report::GraspReport;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::camera::capture_views;
-use graspcue_model::evaluate::{classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion};
-use graspcue_model::locomo::{attach_object_frames, generate, GraspCandidate, ParallelGripper, PointCloud};
+use graspcue_model::evaluate::{
+    classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion,
+};
+use graspcue_model::locomo::{
+    attach_object_frames, generate, GraspCandidate, ParallelGripper, PointCloud,
+};
 use graspcue_model::panda::{Data, Model};
 use rand::Rng;
 
@@ -31,20 +35,41 @@ pub struct GraspPlan {
 pub fn class_costs(evaluations: &[Option<CandidateEvaluation>]) -> Vec<Option<f64>> {
     evaluations
         .iter()
-        .map(|e| e.as_ref().map(|e| if e.reachable { e.cost_h } else { f64::INFINITY }))
+        .map(|e| {
+            e.as_ref()
+                .map(|e| if e.reachable { e.cost_h } else { f64::INFINITY })
+        })
         .collect()
 }
 
 /// Run the cameras, LoCoMo and the post-grasp evaluation. `rng` is the run's one RNG.
-pub fn plan_grasps<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Result<GraspPlan, RecordError> {
+pub fn plan_grasps<R: Rng + ?Sized>(
+    scenario: &Scenario,
+    rng: &mut R,
+) -> Result<GraspPlan, RecordError> {
     let scene = &scenario.scene;
     let shapes = scene.camera_shapes();
-    let cloud = capture_views(&scenario.cameras, &shapes, Some(scene.table.height_m), scenario.merge_voxel_m, rng)
-        .map_err(|e| RecordError::Camera(e.to_string()))?;
-    let set = generate(&cloud, &ParallelGripper::franka_hand(), &scenario.locomo, Some(scene.table.height_m))
-        .map_err(|e| RecordError::Locomo(e.to_string()))?;
+    let cloud = capture_views(
+        &scenario.cameras,
+        &shapes,
+        Some(scene.table.height_m),
+        scenario.merge_voxel_m,
+        rng,
+    )
+    .map_err(|e| RecordError::Camera(e.to_string()))?;
+    let set = generate(
+        &cloud,
+        &ParallelGripper::franka_hand(),
+        &scenario.locomo,
+        Some(scene.table.height_m),
+    )
+    .map_err(|e| RecordError::Locomo(e.to_string()))?;
     let pool_len = set.candidates.len();
-    let mut candidates: Vec<GraspCandidate> = set.candidates.into_iter().filter(|c| c.object.is_some()).collect();
+    let mut candidates: Vec<GraspCandidate> = set
+        .candidates
+        .into_iter()
+        .filter(|c| c.object.is_some())
+        .collect();
     let off_object = pool_len - candidates.len();
     attach_object_frames(&mut candidates, &scene.object_frames());
     let model = Model::panda_with_hand();
@@ -58,8 +83,17 @@ pub fn plan_grasps<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> Result<
                     trajectory: &task.trajectory,
                     dt_secs: task.dt_secs,
                 };
-                let e = evaluate_grasp(&model, &mut data, scene, &motion, com_from_grasp, c.opening_m, &scenario.cost, &scenario.q_start)
-                    .map_err(|e| RecordError::Scene(e.to_string()))?;
+                let e = evaluate_grasp(
+                    &model,
+                    &mut data,
+                    scene,
+                    &motion,
+                    com_from_grasp,
+                    c.opening_m,
+                    &scenario.cost,
+                    &scenario.q_start,
+                )
+                .map_err(|e| RecordError::Scene(e.to_string()))?;
                 Some(CandidateEvaluation {
                     cost_h: e.cost.total,
                     reachable: e.path.reachable(),

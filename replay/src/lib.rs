@@ -17,7 +17,10 @@ pub enum ReplayError {
     #[error("{0}")]
     Log(String),
     #[error("{path}: missing {what}")]
-    Missing { path: std::path::PathBuf, what: String },
+    Missing {
+        path: std::path::PathBuf,
+        what: String,
+    },
     #[error("scenario in the log: {0}")]
     Scenario(String),
 }

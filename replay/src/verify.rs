@@ -84,7 +84,12 @@ impl VerifyReport {
 
     pub fn to_text(&self) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "verify {}: {}", self.path.display(), if self.passed() { "ok" } else { "FAILED" });
+        let _ = writeln!(
+            s,
+            "verify {}: {}",
+            self.path.display(),
+            if self.passed() { "ok" } else { "FAILED" }
+        );
         if !self.damage.is_empty() {
             let _ = writeln!(s, "  damage: {}", self.damage);
         }
@@ -96,7 +101,10 @@ impl VerifyReport {
                 c.count,
                 c.max_error,
                 c.tolerance,
-                c.first_mismatch.as_deref().map(|m| format!("FIRST MISMATCH: {m}")).unwrap_or_else(|| "ok".into())
+                c.first_mismatch
+                    .as_deref()
+                    .map(|m| format!("FIRST MISMATCH: {m}"))
+                    .unwrap_or_else(|| "ok".into())
             );
         }
         s
@@ -106,7 +114,12 @@ impl VerifyReport {
 fn iso(p: &Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.position.x, p.position.y, p.position.z),
-        UnitQuaternion::from_quaternion(Quaternion::new(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z)),
+        UnitQuaternion::from_quaternion(Quaternion::new(
+            p.orientation.w,
+            p.orientation.x,
+            p.orientation.y,
+            p.orientation.z,
+        )),
     )
 }
 
@@ -115,16 +128,26 @@ fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
 }
 
 fn scenario_of(path: &Path, log: &LogContents) -> Result<(Scenario, u64), ReplayError> {
-    let meta = log.metadata_named("scenario").ok_or_else(|| ReplayError::Missing {
-        path: path.to_path_buf(),
-        what: "metadata record \"scenario\"".into(),
-    })?;
-    let name = meta.entries.get("name").cloned().unwrap_or_else(|| "scenario.toml".into());
-    let text = meta.entries.get("text").ok_or_else(|| ReplayError::Missing {
-        path: path.to_path_buf(),
-        what: "scenario text".into(),
-    })?;
-    let scenario = Scenario::from_text(&path.join(&name), text).map_err(|e| ReplayError::Scenario(e.to_string()))?;
+    let meta = log
+        .metadata_named("scenario")
+        .ok_or_else(|| ReplayError::Missing {
+            path: path.to_path_buf(),
+            what: "metadata record \"scenario\"".into(),
+        })?;
+    let name = meta
+        .entries
+        .get("name")
+        .cloned()
+        .unwrap_or_else(|| "scenario.toml".into());
+    let text = meta
+        .entries
+        .get("text")
+        .ok_or_else(|| ReplayError::Missing {
+            path: path.to_path_buf(),
+            what: "scenario text".into(),
+        })?;
+    let scenario = Scenario::from_text(&path.join(&name), text)
+        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
     let seed = log
         .metadata_named("graspcue")
         .and_then(|m| m.entries.get("seed"))
@@ -139,7 +162,11 @@ fn scenario_of(path: &Path, log: &LogContents) -> Result<(Scenario, u64), Replay
 /// Verify a grasp log.
 pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let log = read_file(path).map_err(|e| ReplayError::Log(e.to_string()))?;
-    let damage = if log.damage.is_empty() { String::new() } else { log.damage.to_string() };
+    let damage = if log.damage.is_empty() {
+        String::new()
+    } else {
+        log.damage.to_string()
+    };
     let (scenario, seed) = scenario_of(path, &log)?;
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
@@ -158,7 +185,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     for (_, m) in log.typed(&topics::ROBOT_DESCRIPTION) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
         let same = m.data == graspcue_log::urdf::panda_urdf(&model);
-        urdf.compare(if same { 0.0 } else { 1.0 }, || "the URDF differs from this model's".into());
+        urdf.compare(if same { 0.0 } else { 1.0 }, || {
+            "the URDF differs from this model's".into()
+        });
     }
     checks.push(urdf);
 
@@ -167,13 +196,23 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     for (_, m) in log.typed(&topics::TF) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
         for t in &m.transforms {
-            let want = expect.transforms.iter().find(|w| w.child_frame_id == t.child_frame_id);
+            let want = expect
+                .transforms
+                .iter()
+                .find(|w| w.child_frame_id == t.child_frame_id);
             let err = match want {
                 Some(w) => {
                     let a = &t.transform;
                     let b = &w.transform;
-                    ((a.translation.x - b.translation.x).abs() + (a.translation.y - b.translation.y).abs() + (a.translation.z - b.translation.z).abs())
-                        .max((a.rotation.x - b.rotation.x).abs() + (a.rotation.y - b.rotation.y).abs() + (a.rotation.z - b.rotation.z).abs() + (a.rotation.w - b.rotation.w).abs())
+                    ((a.translation.x - b.translation.x).abs()
+                        + (a.translation.y - b.translation.y).abs()
+                        + (a.translation.z - b.translation.z).abs())
+                    .max(
+                        (a.rotation.x - b.rotation.x).abs()
+                            + (a.rotation.y - b.rotation.y).abs()
+                            + (a.rotation.z - b.rotation.z).abs()
+                            + (a.rotation.w - b.rotation.w).abs(),
+                    )
                 }
                 None => f64::INFINITY,
             };
@@ -184,13 +223,27 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
 
     let mut cloud_check = Check::new("camera_cloud", 1e-6);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let fresh = capture_views(&scenario.cameras, &scenario.scene.camera_shapes(), Some(scenario.scene.table.height_m), scenario.merge_voxel_m, &mut rng)
-        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+    let fresh = capture_views(
+        &scenario.cameras,
+        &scenario.scene.camera_shapes(),
+        Some(scenario.scene.table.height_m),
+        scenario.merge_voxel_m,
+        &mut rng,
+    )
+    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
     for (_, m) in log.typed(&topics::CAMERA_POINTS) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
-        let (pts, nrm) = m.points_normals().map_err(|e| ReplayError::Log(e.to_string()))?;
+        let (pts, nrm) = m
+            .points_normals()
+            .map_err(|e| ReplayError::Log(e.to_string()))?;
         if pts.len() != fresh.points.len() {
-            cloud_check.compare(f64::INFINITY, || format!("{} points logged, {} recomputed", pts.len(), fresh.points.len()));
+            cloud_check.compare(f64::INFINITY, || {
+                format!(
+                    "{} points logged, {} recomputed",
+                    pts.len(),
+                    fresh.points.len()
+                )
+            });
             continue;
         }
         for (i, (p, n)) in pts.iter().zip(&nrm).enumerate() {
@@ -220,7 +273,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
             };
             let com_from_grasp = iso(&c.pose_object);
             let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
-            pose_base.compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || format!("candidate {}", c.index));
+            pose_base.compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
+                format!("candidate {}", c.index)
+            });
             match &scenario.task {
                 Some(task) if task.object == obj => {
                     let motion = TaskMotion {
@@ -228,20 +283,59 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                         trajectory: &task.trajectory,
                         dt_secs: task.dt_secs,
                     };
-                    let e = evaluate_grasp(&model, &mut data, &scenario.scene, &motion, &com_from_grasp, c.opening_m, &scenario.cost, &scenario.q_start)
-                        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+                    let e = evaluate_grasp(
+                        &model,
+                        &mut data,
+                        &scenario.scene,
+                        &motion,
+                        &com_from_grasp,
+                        c.opening_m,
+                        &scenario.cost,
+                        &scenario.q_start,
+                    )
+                    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
                     // H is only defined on a reachable path (elsewhere it sums best-effort IK).
                     if e.path.reachable() {
-                        cost_h.compare((e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0), || {
-                            format!("candidate {}: logged H {} recomputed {}", c.index, c.cost_h, e.cost.total)
-                        });
+                        cost_h.compare(
+                            (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
+                            || {
+                                format!(
+                                    "candidate {}: logged H {} recomputed {}",
+                                    c.index, c.cost_h, e.cost.total
+                                )
+                            },
+                        );
                     }
-                    reachable.compare(if e.path.reachable() == c.reachable { 0.0 } else { 1.0 }, || {
-                        format!("candidate {}: logged reachable={} recomputed {}", c.index, c.reachable, e.path.reachable())
-                    });
-                    collides.compare(if e.contact.collides() == c.collides { 0.0 } else { 1.0 }, || {
-                        format!("candidate {}: logged collides={} recomputed {}", c.index, c.collides, e.contact.collides())
-                    });
+                    reachable.compare(
+                        if e.path.reachable() == c.reachable {
+                            0.0
+                        } else {
+                            1.0
+                        },
+                        || {
+                            format!(
+                                "candidate {}: logged reachable={} recomputed {}",
+                                c.index,
+                                c.reachable,
+                                e.path.reachable()
+                            )
+                        },
+                    );
+                    collides.compare(
+                        if e.contact.collides() == c.collides {
+                            0.0
+                        } else {
+                            1.0
+                        },
+                        || {
+                            format!(
+                                "candidate {}: logged collides={} recomputed {}",
+                                c.index,
+                                c.collides,
+                                e.contact.collides()
+                            )
+                        },
+                    );
                     logged_h.push(Some(if c.reachable { c.cost_h } else { f64::INFINITY }));
                 }
                 _ => logged_h.push(None),
@@ -255,7 +349,10 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 GraspClass::Unknown => CandidateMsg::CLASS_UNKNOWN,
             };
             class.compare(if want == c.grasp_class { 0.0 } else { 1.0 }, || {
-                format!("candidate {}: logged class {} recomputed {}", c.index, c.grasp_class, want)
+                format!(
+                    "candidate {}: logged class {} recomputed {}",
+                    c.index, c.grasp_class, want
+                )
             });
         }
     }

@@ -6,7 +6,10 @@ use std::process::Command;
 
 /// Run the `graspcue` binary: (exit code, stdout, stderr).
 pub fn graspcue(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_graspcue")).args(args).output().expect("graspcue runs");
+    let out = Command::new(env!("CARGO_BIN_EXE_graspcue"))
+        .args(args)
+        .output()
+        .expect("graspcue runs");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -16,5 +19,9 @@ pub fn graspcue(args: &[&str]) -> (i32, String, String) {
 
 /// A shipped scenario's path.
 pub fn scenario_path(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/scenarios").join(name).display().to_string()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("datasets/scenarios")
+        .join(name)
+        .display()
+        .to_string()
 }

@@ -102,10 +102,13 @@ fn hypotheses(
     }
     let index = PointIndex::new(&cloud.points);
     let metric = metric_with_index(cloud, &index, params);
-    let candidates = match params.candidate_voxel_m {
+    let mut candidates = match params.candidate_voxel_m {
         Some(v) => voxel_representatives(cloud, v),
         None => (0..cloud.len()).collect(),
     };
+    if params.objects_only {
+        candidates.retain(|&i| matches!(cloud.labels[i], super::Label::Object(_)));
+    }
     let pairs = contact_pairs(
         cloud,
         &candidates,

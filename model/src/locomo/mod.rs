@@ -120,6 +120,10 @@ pub struct LocomoParams {
     /// (the metric and the collision checks still use every point). `None` (the reference):
     /// every point is a contact candidate.
     pub candidate_voxel_m: Option<f64>,
+    /// When true, contact candidates are only points labelled as an object (a segmented
+    /// scene, as the simulated camera's labels give); obstacle and table points still block
+    /// the gripper. `false` (the reference): every point may be a contact.
+    pub objects_only: bool,
     pub pool: PoolParams,
 }
 
@@ -137,6 +141,7 @@ impl Default for LocomoParams {
             pregrasp_distance_m: 0.1,
             table_clearance_m: 0.0,
             candidate_voxel_m: None,
+            objects_only: false,
             pool: PoolParams::default(),
         }
     }

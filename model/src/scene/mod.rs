@@ -279,7 +279,11 @@ impl Scene {
 
     /// `(object index, world_from_com)` of every object at rest.
     pub fn object_frames(&self) -> Vec<(usize, Isometry3<f64>)> {
-        self.objects.iter().enumerate().map(|(i, o)| (i, o.world_from_com)).collect()
+        self.objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| (i, o.world_from_com))
+            .collect()
     }
 
     /// The index of the object named `name`.

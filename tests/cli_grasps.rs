@@ -1,0 +1,283 @@
+//! `graspcue grasps`: the candidate list agrees with itself and with `graspcue cost`, and its
+//! MCAP log opens in the Python `mcap` reader and dumps deterministically.
+
+mod common;
+use common::*;
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn vec_of(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_grasps");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn grasps_json_is_ranked_and_consistent_with_cost() {
+    let path = scenario_path("task2.toml");
+    let (code, out, err) = graspcue(&["grasps", "--scenario", &path, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let cands = v["candidates"].as_array().unwrap();
+    assert!(!cands.is_empty());
+    assert!(v["raw_count"].as_u64().unwrap() >= cands.len() as u64);
+    assert!(v["generation_secs"].as_f64().unwrap() > 0.0);
+    let scores: Vec<f64> = cands.iter().map(|c| c["score"].as_f64().unwrap()).collect();
+    assert!(scores.windows(2).all(|w| w[0] >= w[1]), "sorted by score");
+    let mut costs = Vec::new();
+    for c in cands {
+        assert_eq!(c["object"], "h");
+        // The contacts are `opening` apart, and the grasp sits at their midpoint.
+        let p0 = vec_of(&c["contacts"][0]["point"]);
+        let p1 = vec_of(&c["contacts"][1]["point"]);
+        let d =
+            ((p0[0] - p1[0]).powi(2) + (p0[1] - p1[1]).powi(2) + (p0[2] - p1[2]).powi(2)).sqrt();
+        assert!((d - c["opening"].as_f64().unwrap()).abs() < 1e-9);
+        assert!(d <= 0.08 + 1e-12);
+        let pb = vec_of(&c["pose_base"]["position"]);
+        for k in 0..3 {
+            assert!((pb[k] - 0.5 * (p0[k] + p1[k])).abs() < 1e-9);
+        }
+        let class = c["class"].as_str().unwrap();
+        assert!(class == "desired" || class == "undesired");
+        // Seed 000 §II.C ranks by H; an unreachable post-grasp path counts as infinite cost.
+        let h = c["H"].as_f64().unwrap();
+        costs.push(if c["reachable"].as_bool().unwrap() {
+            h
+        } else {
+            f64::INFINITY
+        });
+        assert!(c["collides"].is_boolean());
+    }
+    // Seed 000 §II.C: desired exactly when H is below the median.
+    let mut sorted = costs.clone();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    };
+    for (c, h) in cands.iter().zip(&costs) {
+        assert_eq!(c["class"] == "desired", *h < median);
+    }
+    // The best reachable candidate's H, recomputed by `graspcue cost` from its object pose.
+    let (best_i, best) = cands
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c["reachable"] == true)
+        .expect("a reachable candidate");
+    let pos = vec_of(&best["pose_object"]["position"]);
+    let quat = vec_of(&best["pose_object"]["quaternion_xyzw"]);
+    let grasp = pos
+        .iter()
+        .chain(&quat)
+        .map(|x| format!("{x:.17e}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let opening = best["opening"].as_f64().unwrap().to_string();
+    let (code, out, err) = graspcue(&[
+        "cost",
+        "--scenario",
+        &path,
+        "--grasp",
+        &grasp,
+        "--opening",
+        &opening,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let cost: Value = serde_json::from_str(&out).unwrap();
+    let h = cost["H"].as_f64().unwrap();
+    assert!(
+        (h - costs[best_i]).abs() <= 1e-6 * h,
+        "{h} vs {}",
+        costs[best_i]
+    );
+    assert_eq!(
+        cost["collision"].is_null(),
+        !best["collides"].as_bool().unwrap()
+    );
+}
+
+#[test]
+fn grasps_log_decodes_in_python_and_dumps_deterministically() {
+    let path = scenario_path("task1.toml");
+    let a = tmp("task1_a.mcap");
+    let b = tmp("task1_b.mcap");
+    let c = tmp("task1_c.mcap");
+    for (file, seed) in [(&a, "7"), (&b, "7"), (&c, "8")] {
+        let (code, _, err) = graspcue(&[
+            "grasps",
+            "--scenario",
+            &path,
+            "--top",
+            "3",
+            "--seed",
+            seed,
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let dump = |p: &PathBuf| {
+        let (code, out, err) = graspcue(&["dump", p.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    let (da, db, dc) = (dump(&a), dump(&b), dump(&c));
+    assert_eq!(da, db, "the same seed gives the same log");
+    assert_ne!(da, dc, "another seed gives another camera noise");
+    for topic in [
+        "/robot_description",
+        "/tf_static",
+        "/tf",
+        "/scene/markers",
+        "/camera/points",
+        "/grasps/candidates",
+        "/grasps/ranking",
+    ] {
+        assert!(
+            da.lines().any(|l| l.starts_with(&format!("{topic} "))),
+            "{topic} missing"
+        );
+    }
+    assert!(da.contains("attachment task1.toml"));
+    assert!(da.contains("metadata graspcue") && da.contains("seed=\"7\""));
+    // The Python reader decodes every message from the file's own schemas.
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("log/tests/python/decode_mcap.py");
+    let python = std::env::var("GRASPCUE_PYTHON").unwrap_or_else(|_| "python3".into());
+    let out = Command::new(&python)
+        .arg(&script)
+        .arg(&a)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "python decode failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut topics = std::collections::BTreeSet::new();
+    for line in text.lines() {
+        let v: Value = serde_json::from_str(line).unwrap();
+        if v["kind"] == "message" {
+            assert!(v["fields"].is_object(), "decoded fields: {line:.200}");
+            topics.insert(v["topic"].as_str().unwrap().to_string());
+        }
+    }
+    assert!(
+        topics.contains("/grasps/ranking") && topics.contains("/camera/points"),
+        "{topics:?}"
+    );
+    assert_eq!(topics.len(), 7, "{topics:?}");
+}
+
+#[test]
+fn dump_reports_a_truncated_log_and_recover_repairs_it() {
+    let path = scenario_path("task1.toml");
+    let full = tmp("trunc_full.mcap");
+    let (code, _, err) = graspcue(&[
+        "grasps",
+        "--scenario",
+        &path,
+        "--top",
+        "2",
+        "--out",
+        full.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&full).unwrap();
+    let cut = tmp("trunc_cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let (code, out, err) = graspcue(&["dump", cut.to_str().unwrap()]);
+    assert_eq!(code, 3, "a damaged log is a failed check: {err}");
+    assert!(err.contains("damaged"), "{err}");
+    assert!(
+        out.lines().any(|l| l.starts_with("/robot_description ")),
+        "messages before the damage survive"
+    );
+    let fixed = tmp("trunc_fixed.mcap");
+    let (code, _, err) = graspcue(&["recover", cut.to_str().unwrap(), fixed.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = graspcue(&["dump", fixed.to_str().unwrap()]);
+    assert_eq!(code, 0, "the recovered log is clean: {err}");
+}
+
+#[test]
+fn grasps_rejects_bad_scenarios() {
+    let dir = tmp("bad");
+    let bad = dir.with_extension("toml");
+    std::fs::write(&bad, "name = \"x\"\n[table]\nheight_m = 0.0\nwidth = 3\n").unwrap();
+    let (code, _, err) = graspcue(&["grasps", "--scenario", bad.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(bad.to_str().unwrap()) && err.contains("width"),
+        "{err}"
+    );
+}
+
+/// The grasp log opens in Rerun: its MCAP importer decodes the URDF, the cloud, the markers
+/// and the ranking, and the converted recording verifies. Needs the `rerun` CLI of the
+/// `rerun-sdk` Python package (`.ci/run` installs it); the test fails without it.
+#[test]
+fn grasps_log_opens_in_rerun() {
+    let path = scenario_path("task2.toml");
+    let log = tmp("rerun_task2.mcap");
+    let (code, _, err) = graspcue(&[
+        "grasps",
+        "--scenario",
+        &path,
+        "--top",
+        "3",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let rrd = tmp("rerun_task2.rrd");
+    let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
+    let out = Command::new(&rerun)
+        .args([
+            "mcap",
+            "convert",
+            log.to_str().unwrap(),
+            "-o",
+            rrd.to_str().unwrap(),
+            "--disable-raw-fallback",
+        ])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
+        });
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
+    for entity in [
+        "/camera/points",
+        "/scene/markers",
+        "/grasps/ranking",
+        "/panda/visual_geometries",
+    ] {
+        assert!(stderr.contains(entity), "rerun saw no {entity}: {stderr}");
+    }
+    let verify = Command::new(&rerun)
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+}
