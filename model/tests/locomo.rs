@@ -311,8 +311,36 @@ fn pool_is_distinct_sorted_and_capped() {
                 dt > 0.01 || dr > 15f64.to_radians(),
                 "{a} and {b} too close"
             );
+            // Nor is one the other with the fingers swapped (half turn about the approach z).
+            let half_turn = nalgebra::UnitQuaternion::from_axis_angle(
+                &nalgebra::Vector3::z_axis(),
+                std::f64::consts::PI,
+            );
+            let dr_flip = cs[a]
+                .world_from_grasp
+                .rotation
+                .angle_to(&(cs[b].world_from_grasp.rotation * half_turn));
+            assert!(
+                dt > 0.01 || dr_flip > 15f64.to_radians(),
+                "{a} and {b} are finger-swapped twins"
+            );
         }
     }
+    // Without the merge, twins survive: the pool is larger or equal for the same cap.
+    let mut twins = params;
+    twins.pool.merge_half_turn = false;
+    twins.pool.top_k = 10_000;
+    let mut merged = params;
+    merged.pool.top_k = 10_000;
+    let n_twins = generate(&cloud, &ParallelGripper::franka_hand(), &twins, Some(0.0))
+        .unwrap()
+        .candidates
+        .len();
+    let n_merged = generate(&cloud, &ParallelGripper::franka_hand(), &merged, Some(0.0))
+        .unwrap()
+        .candidates
+        .len();
+    assert!(n_merged < n_twins, "{n_merged} vs {n_twins}");
     // The pool's best is the raw best.
     let raw = generate_raw(&cloud, &ParallelGripper::franka_hand(), &params, Some(0.0)).unwrap();
     assert_eq!(raw.len(), set.raw_count);

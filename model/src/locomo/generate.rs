@@ -232,7 +232,9 @@ pub(crate) fn rotation_angle(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -
 /// `table_z + params.table_clearance_m`; score of eq. (11); sort.
 ///
 /// Suppression: walking the sorted hypotheses, a candidate is dropped when an already kept one
-/// is within `nms_translation_m` (TCP position) and `nms_rotation_rad` (orientation) of it.
+/// is within `nms_translation_m` (TCP position) and `nms_rotation_rad` (orientation) of it;
+/// with `pool.merge_half_turn`, also of its finger-swapped twin (a half turn about the
+/// approach axis, the same grasp of a symmetric parallel gripper).
 pub fn generate(
     cloud: &PointCloud,
     gripper: &ParallelGripper,
@@ -251,9 +253,14 @@ pub fn generate(
         };
         let t = c.world_from_grasp.translation.vector;
         let q = c.world_from_grasp.rotation;
+        // The same grasp with the fingers swapped: a half turn about the approach axis (z).
+        let flipped = q * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
         let suppressed = kept.iter().any(|o| {
             (o.world_from_grasp.translation.vector - t).norm() <= pool.nms_translation_m
-                && rotation_angle(&o.world_from_grasp.rotation, &q) <= pool.nms_rotation_rad
+                && (rotation_angle(&o.world_from_grasp.rotation, &q) <= pool.nms_rotation_rad
+                    || (pool.merge_half_turn
+                        && rotation_angle(&o.world_from_grasp.rotation, &flipped)
+                            <= pool.nms_rotation_rad))
         });
         if !suppressed {
             kept.push(c);

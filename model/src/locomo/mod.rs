@@ -81,6 +81,9 @@ pub struct PoolParams {
     pub nms_translation_m: f64,
     pub nms_rotation_rad: f64,
     pub top_k: usize,
+    /// Treat a grasp and its finger-swapped twin (a half turn about the approach axis) as one
+    /// pose in the suppression: a symmetric two-finger hand grasps the object the same way.
+    pub merge_half_turn: bool,
 }
 
 impl Default for PoolParams {
@@ -89,6 +92,7 @@ impl Default for PoolParams {
             nms_translation_m: 0.01,
             nms_rotation_rad: 15f64.to_radians(),
             top_k: 64,
+            merge_half_turn: true,
         }
     }
 }
