@@ -59,6 +59,24 @@ fn grasps_json_is_ranked_and_consistent_with_cost() {
         });
         assert!(c["collides"].is_boolean());
     }
+    // Seed 001 eq. (13), recomputed from the printed distances and scores.
+    let d: Vec<f64> = cands
+        .iter()
+        .map(|c| c["hand_distance"].as_f64().unwrap())
+        .collect();
+    let (dmin, dmax) = d
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    let mut best = (f64::MIN, 0);
+    for (i, c) in cands.iter().enumerate() {
+        let r_prime = (dmax - d[i]) / (dmax - dmin) * c["score"].as_f64().unwrap();
+        assert!((c["score_reranked"].as_f64().unwrap() - r_prime).abs() < 1e-12);
+        if r_prime > best.0 {
+            best = (r_prime, i);
+        }
+    }
+    assert_eq!(cands.iter().filter(|c| c["selected"] == true).count(), 1);
+    assert_eq!(cands[best.1]["selected"], true);
     // Seed 000 §II.C: desired exactly when H is below the median.
     let mut sorted = costs.clone();
     sorted.sort_by(f64::total_cmp);

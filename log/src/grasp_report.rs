@@ -8,7 +8,9 @@
 //! - `candidates`, in rank order, each with `rank`, `object`, `pose_object` and `pose_base`
 //!   (`{position, quaternion_xyzw}`; `pose_object` is `^c x_g` in the object's CoM frame),
 //!   `pre_grasp` (base), `contacts` (two `{point, normal}`, base frame), `opening` (m),
-//!   `locomo` (the two finger values), `score` (`R`, eq. (11)), `H` (null without a
+//!   `locomo` (the two finger values), `score` (`R`, eq. (11)), `score_reranked` (`R'`,
+//!   eq. (13), from the hand's pose at the start configuration), `hand_distance` (m),
+//!   `selected` (the best `R'`), `H` (null without a
 //!   post-grasp motion), `class` (`desired`, `undesired` or `unknown`), `collides` (null
 //!   without a motion), `collision` (null or `{time_secs, link, obstacle, depth}`) and
 //!   `reachable`.
@@ -20,7 +22,7 @@ use crate::msgs::{
 };
 use graspcue_model::camera::DepthCamera;
 use graspcue_model::evaluate::{CandidateEvaluation, GraspClass};
-use graspcue_model::locomo::{GraspCandidate, PointCloud};
+use graspcue_model::locomo::{GraspCandidate, PointCloud, Rerank};
 use graspcue_model::panda::{fk, Data, JointVector, Model};
 use graspcue_model::scene::{Part, Scene};
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -39,6 +41,8 @@ pub struct GraspReport<'a> {
     pub classes: &'a [GraspClass],
     pub raw_count: usize,
     pub off_object: usize,
+    /// Seed 001 eq. (13) from the hand's pose at planning time.
+    pub reranked: &'a Rerank,
     pub cloud_points: usize,
     pub generation_secs: f64,
 }
@@ -70,6 +74,9 @@ impl GraspReport<'_> {
                     "opening": c.opening_m,
                     "locomo": c.locomo,
                     "score": c.score,
+                    "score_reranked": self.reranked.scores.get(i),
+                    "hand_distance": self.reranked.distances.get(i),
+                    "selected": self.reranked.best == Some(i),
                     "H": eval.map(|e| e.cost_h),
                     "class": self.classes.get(i).copied().unwrap_or(GraspClass::Unknown).as_str(),
                     "collides": eval.map(|e| e.collision.is_some()),
@@ -106,8 +113,8 @@ impl GraspReport<'_> {
         );
         let _ = writeln!(
             s,
-            "{:>4} {:<10} {:>7} {:>7} {:>9} {:>10} {:<9} {:<8}  pose_object (x y z | qx qy qz qw)",
-            "rank", "object", "score", "open", "H", "collides", "class", "reach"
+            "{:>4} {:<10} {:>7} {:>7} {:>7} {:>9} {:>10} {:<9} {:<8}  pose_object (x y z | qx qy qz qw)",
+            "rank", "object", "score", "R'", "open", "H", "collides", "class", "reach"
         );
         let n = top.unwrap_or(usize::MAX).min(self.candidates.len());
         for i in 0..n {
@@ -130,10 +137,22 @@ impl GraspReport<'_> {
                 .unwrap_or_default();
             let _ = writeln!(
                 s,
-                "{:>4} {:<10} {:>7.4} {:>7.4} {:>9} {:>10} {:<9} {:<8}  {}",
+                "{:>4} {:<10} {:>7.4} {:>7} {:>7.4} {:>9} {:>10} {:<9} {:<8}  {}",
                 i,
                 object,
                 c.score,
+                self.reranked
+                    .scores
+                    .get(i)
+                    .map(|r| format!(
+                        "{r:.4}{}",
+                        if self.reranked.best == Some(i) {
+                            "*"
+                        } else {
+                            ""
+                        }
+                    ))
+                    .unwrap_or_default(),
                 c.opening_m,
                 eval.map(|e| format!("{:.3}", e.cost_h))
                     .unwrap_or_else(|| "-".into()),
@@ -189,12 +208,12 @@ impl GraspReport<'_> {
                     normals: c.contacts.map(|k| vector_msg(&k.normal)),
                     opening_m: c.opening_m,
                     score_r: c.score,
-                    score_r_prime: c.score,
+                    score_r_prime: self.reranked.scores.get(i).copied().unwrap_or(f64::NAN),
                     cost_h: eval.map(|e| e.cost_h).unwrap_or(f64::NAN),
                     grasp_class: class,
                     collides: eval.is_some_and(|e| e.collision.is_some()),
                     reachable: eval.is_some_and(|e| e.reachable),
-                    selected: i == 0,
+                    selected: self.reranked.best == Some(i),
                 }
             })
             .collect();

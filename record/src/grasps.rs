@@ -10,9 +10,11 @@ use graspcue_model::evaluate::{
     classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion,
 };
 use graspcue_model::locomo::{
-    attach_object_frames, generate, GraspCandidate, ParallelGripper, PointCloud,
+    attach_object_frames, generate, rerank, DistanceKind, GraspCandidate, ParallelGripper,
+    PointCloud, Rerank,
 };
-use graspcue_model::panda::{Data, Model};
+use graspcue_model::panda::{fk, Data, FrameId, Model};
+use nalgebra::Isometry3;
 use rand::Rng;
 
 /// The teleop pool of a scenario with its evaluations, in rank order (LoCoMo score).
@@ -27,6 +29,10 @@ pub struct GraspPlan {
     pub raw_count: usize,
     /// Pool candidates dropped because their contacts are not both on one object.
     pub off_object: usize,
+    /// The hand (TCP) pose the pool is re-ranked from: the slave's start configuration.
+    pub world_from_hand: Isometry3<f64>,
+    /// Seed 001 eq. (13) from that hand pose (Cartesian distance): `R'` and the best.
+    pub reranked: Rerank,
 }
 
 /// The costs the classes are drawn from: `H`, or infinity when the post-grasp path is not
@@ -105,6 +111,9 @@ pub fn plan_grasps<R: Rng + ?Sized>(
         evaluations.push(eval);
     }
     let classes = classify(&class_costs(&evaluations));
+    fk(&model, &mut data, &scenario.q_start);
+    let world_from_hand = data.world_from(FrameId::Tcp).to_isometry();
+    let reranked = rerank(&candidates, &world_from_hand, DistanceKind::Translation);
     Ok(GraspPlan {
         cloud,
         candidates,
@@ -112,6 +121,8 @@ pub fn plan_grasps<R: Rng + ?Sized>(
         classes,
         raw_count: set.raw_count,
         off_object,
+        world_from_hand,
+        reranked,
     })
 }
 
@@ -127,6 +138,7 @@ impl GraspPlan {
             classes: &self.classes,
             raw_count: self.raw_count,
             off_object: self.off_object,
+            reranked: &self.reranked,
             cloud_points: self.cloud.points.len(),
             generation_secs,
         }

@@ -11,6 +11,7 @@
 //! - `pose_base`: every candidate's base pose equals `^r x_c · ^c x_g` of its object pose;
 //! - `cost_h`, `reachable`, `collides`: every candidate's post-grasp cost (on reachable
 //!   paths), reachability and ground-truth collision, recomputed from its object pose;
+//! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag;
 //! - `class`: the median-H classes of seed 000 §II.C, from the logged costs (unreachable
 //!   paths count as infinite cost).
 
@@ -22,6 +23,7 @@ use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{classify, evaluate_grasp, GraspClass, TaskMotion};
+use graspcue_model::locomo::{rerank_poses, DistanceKind};
 use graspcue_model::panda::{Data, Model};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::SeedableRng;
@@ -262,6 +264,11 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let mut collides = Check::new("collides", 0.0);
     let mut reachable = Check::new("reachable", 0.0);
     let mut class = Check::new("class", 0.0);
+    let mut reranked = Check::new("score_r_prime", 1e-12);
+    graspcue_model::panda::fk(&model, &mut data, &scenario.q_start);
+    let world_from_hand = data
+        .world_from(graspcue_model::panda::FrameId::Tcp)
+        .to_isometry();
     for (_, m) in log.typed(&topics::GRASP_RANKING) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
         let mut logged_h = Vec::new();
@@ -341,6 +348,27 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 _ => logged_h.push(None),
             }
         }
+        // Seed 001 eq. (13) from the start TCP pose, on the logged poses and scores.
+        let poses: Vec<Isometry3<f64>> = m.candidates.iter().map(|c| iso(&c.pose_base)).collect();
+        let scores: Vec<f64> = m.candidates.iter().map(|c| c.score_r).collect();
+        if let Ok(r) = rerank_poses(&poses, &scores, &world_from_hand, DistanceKind::Translation) {
+            for (i, c) in m.candidates.iter().enumerate() {
+                reranked.compare((r.scores[i] - c.score_r_prime).abs(), || {
+                    format!(
+                        "candidate {}: logged R' {} recomputed {}",
+                        c.index, c.score_r_prime, r.scores[i]
+                    )
+                });
+                reranked.compare(
+                    if (r.best == Some(i)) == c.selected {
+                        0.0
+                    } else {
+                        1.0
+                    },
+                    || format!("candidate {}: selected flag", c.index),
+                );
+            }
+        }
         let classes = classify(&logged_h);
         for (c, k) in m.candidates.iter().zip(&classes) {
             let want = match k {
@@ -356,7 +384,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
             });
         }
     }
-    checks.extend([pose_base, cost_h, reachable, collides, class]);
+    checks.extend([pose_base, cost_h, reachable, collides, class, reranked]);
     Ok(VerifyReport {
         path: path.to_path_buf(),
         damage,
