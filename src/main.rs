@@ -282,7 +282,7 @@ pub(crate) fn grasps_log_input(
     generation_secs: f64,
 ) -> Result<GraspLogInput> {
     let model = Model::panda_with_hand();
-    let report = plan.report(&scenario, generation_secs);
+    let report = plan.report(scenario, generation_secs);
     let (candidates, ranking) = report.ranking(0);
     let mut extra = std::collections::BTreeMap::new();
     extra.insert("command".to_string(), "grasps".to_string());
