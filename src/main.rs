@@ -356,7 +356,19 @@ fn run(cli: Cli) -> Result<()> {
                 .map(|s| parse_joints("qdd", &s))
                 .transpose()?
                 .unwrap_or_default();
-            let state = RobotState::compute(&Model::panda_with_hand(), &q, &qd, &qdd);
+            let model = Model::panda_with_hand();
+            for i in 0..NQ {
+                if q[i] < model.q_min_rad[i] || q[i] > model.q_max_rad[i] {
+                    eprintln!(
+                        "warning: q{} = {} rad is outside the joint limits [{}, {}]",
+                        i + 1,
+                        q[i],
+                        model.q_min_rad[i],
+                        model.q_max_rad[i]
+                    );
+                }
+            }
+            let state = RobotState::compute(&model, &q, &qd, &qdd);
             if json {
                 println!("{}", state.to_json());
             } else {

@@ -65,6 +65,7 @@ fn robot_json_has_the_documented_fields() {
         let mq: f64 = (0..7).map(|j| m[i][j] * qdd[j]).sum();
         assert!((tau[i] - (mq + c[i] + g[i])).abs() < 1e-9, "joint {i}");
     }
+    assert_eq!(v["within_limits"], true);
     let frames = v["frames"].as_array().unwrap();
     let names: Vec<&str> = frames.iter().map(|f| f["name"].as_str().unwrap()).collect();
     assert_eq!(names.first(), Some(&"panda_link1"));
@@ -105,6 +106,15 @@ fn robot_rejects_bad_input_with_usage_exit_code() {
         assert!(out.is_empty(), "{args:?} printed to stdout");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+    // Outside the limits (q4 must be negative): computed, with a warning and the flag.
+    let (code, out, err) = graspcue(&["robot", "--q", "0,0,0,0.5,0,1,0", "--json"]);
+    assert_eq!(code, 0);
+    assert!(
+        err.contains("q4") && err.contains("outside the joint limits"),
+        "{err}"
+    );
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["within_limits"], false);
     let (code, _, err) = graspcue(&["robot", "--q", "0,0,0,0,0,0,0,0"]);
     assert_eq!(code, 2);
     assert_eq!(err.trim().lines().count(), 1, "one-line error: {err}");

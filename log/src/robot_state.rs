@@ -2,7 +2,8 @@
 //! as stable JSON and as text.
 //!
 //! JSON fields (stable; documented in the README):
-//! - `q`, `qd`, `qdd`: the inputs (rad, rad/s, rad/s²);
+//! - `q`, `qd`, `qdd`: the inputs (rad, rad/s, rad/s²); `within_limits`: q inside the joint
+//!   limits (the state is computed either way);
 //! - `tcp`: `{position [x,y,z] m, quaternion_xyzw, rotation (3×3 row-major)}`;
 //! - `frames`: every link frame, flange, hand and TCP as `{name, position, quaternion_xyzw,
 //!   rotation}`, in kinematic order;
@@ -36,6 +37,8 @@ pub struct TcpPose {
 #[derive(Clone, Debug, Serialize)]
 pub struct RobotState {
     pub q: [f64; 7],
+    /// Whether `q` lies within the Panda's joint limits.
+    pub within_limits: bool,
     pub qd: [f64; 7],
     pub qdd: [f64; 7],
     pub tcp: TcpPose,
@@ -94,6 +97,7 @@ impl RobotState {
         let mass_matrix = (0..7).map(|r| std::array::from_fn(|c| m[(r, c)])).collect();
         RobotState {
             q: arr7(q),
+            within_limits: model.within_limits(q, 0.0),
             qd: arr7(qd),
             qdd: arr7(qdd),
             tcp: TcpPose {

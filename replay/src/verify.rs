@@ -169,7 +169,13 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     } else {
         log.damage.to_string()
     };
-    let (scenario, seed) = scenario_of(path, &log)?;
+    let (scenario, seed) = scenario_of(path, &log).map_err(|e| match (&e, damage.is_empty()) {
+        (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
+            path: path.clone(),
+            what: format!("{what} (the file is damaged: {damage})"),
+        },
+        _ => e,
+    })?;
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
     let mut checks = Vec::new();
