@@ -3,7 +3,7 @@
 //! (`graspcue-record`), writes the grasp log (`graspcue-log`), verifies it by recomputation
 //! (`graspcue-replay`) and tabulates the pools (`graspcue-analyze`) into `report.md`.
 
-use crate::{grasps_log_input, ChecksFailed};
+use crate::ChecksFailed;
 use anyhow::{Context, Result};
 use graspcue_log::grasp_log::write_grasp_log;
 use graspcue_log::scenario::Scenario;
@@ -37,7 +37,7 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         let mut rng = ChaCha8Rng::seed_from_u64(scenario.seed);
         let plan = plan_grasps(&scenario, &mut rng)?;
         let log = out.join(format!("{}-grasps.mcap", scenario.file.name));
-        let input = grasps_log_input(&scenario, file, &plan, scenario.seed, 0.0)?;
+        let input = plan.log_input(&scenario, file, scenario.seed, 0.0)?;
         write_grasp_log(&log, &input)?;
         let verified = graspcue_replay::verify::verify_grasp_log(&log)?;
         if !verified.passed() {

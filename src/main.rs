@@ -5,10 +5,8 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use graspcue_log::cost_report;
-use graspcue_log::grasp_log::{write_grasp_log, GraspLogInput};
-use graspcue_log::grasp_report;
-use graspcue_log::mcap_write::RunMetadata;
-use graspcue_record::grasps::{plan_grasps, GraspPlan};
+use graspcue_log::grasp_log::write_grasp_log;
+use graspcue_record::grasps::plan_grasps;
 
 mod demo;
 use graspcue_log::robot_state::RobotState;
@@ -273,49 +271,6 @@ fn cost(
     Ok(())
 }
 
-/// The grasp log of a plan: URDF, camera and robot frames, scene, cloud, ranking, metadata.
-pub(crate) fn grasps_log_input(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    plan: &GraspPlan,
-    seed: u64,
-    generation_secs: f64,
-) -> Result<GraspLogInput> {
-    let model = Model::panda_with_hand();
-    let report = plan.report(scenario, generation_secs);
-    let (candidates, ranking) = report.ranking(0);
-    let mut extra = std::collections::BTreeMap::new();
-    extra.insert("command".to_string(), "grasps".to_string());
-    Ok(GraspLogInput {
-        urdf: graspcue_log::urdf::panda_urdf(&model),
-        static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
-        transforms: Some(grasp_report::robot_transforms(
-            &model,
-            &scenario.q_start,
-            model.finger_opening_m,
-            0,
-        )),
-        scene: grasp_report::scene_markers(&scenario.scene, 0),
-        cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
-        candidates,
-        ranking,
-        run: RunMetadata {
-            seed,
-            policy: String::new(),
-            tool_version: env!("CARGO_PKG_VERSION").to_string(),
-            extra,
-        },
-        scenario: Some(graspcue_log::grasp_log::ScenarioFile {
-            name: scenario_path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scenario.toml".into()),
-            text: scenario.text.clone(),
-        }),
-        stamp_nanos: 0,
-    })
-}
-
 fn grasps(
     scenario_path: &Path,
     json: bool,
@@ -337,7 +292,7 @@ fn grasps(
         print!("{}", report.to_text(top));
     }
     if let Some(path) = out {
-        let input = grasps_log_input(&scenario, scenario_path, &plan, seed, generation_secs)?;
+        let input = plan.log_input(&scenario, scenario_path, seed, generation_secs)?;
         write_grasp_log(path, &input)?;
         eprintln!("wrote {}", path.display());
     }

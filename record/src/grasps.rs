@@ -3,7 +3,9 @@
 //! gets its post-grasp cost `H`, class (seed 000 §II.C) and ground-truth collision.
 
 use crate::RecordError;
-use graspcue_log::grasp_report::GraspReport;
+use graspcue_log::grasp_log::{GraspLogInput, ScenarioFile};
+use graspcue_log::grasp_report::{self, GraspReport};
+use graspcue_log::mcap_write::RunMetadata;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{
@@ -16,6 +18,7 @@ use graspcue_model::locomo::{
 use graspcue_model::panda::{fk, Data, FrameId, Model};
 use nalgebra::Isometry3;
 use rand::Rng;
+use std::path::Path;
 
 /// The teleop pool of a scenario with its evaluations, in rank order (LoCoMo score).
 #[derive(Clone, Debug)]
@@ -142,5 +145,50 @@ impl GraspPlan {
             cloud_points: self.cloud.points.len(),
             generation_secs,
         }
+    }
+
+    /// The grasp log of this plan: URDF, camera and robot frames, scene, cloud, ranking and
+    /// metadata (seed, tool version, the scenario text and file).
+    pub fn log_input(
+        &self,
+        scenario: &Scenario,
+        scenario_path: &Path,
+        seed: u64,
+        generation_secs: f64,
+    ) -> Result<GraspLogInput, RecordError> {
+        let model = Model::panda_with_hand();
+        let report = self.report(scenario, generation_secs);
+        let (candidates, ranking) = report.ranking(0);
+        let mut extra = std::collections::BTreeMap::new();
+        extra.insert("command".to_string(), "grasps".to_string());
+        Ok(GraspLogInput {
+            urdf: graspcue_log::urdf::panda_urdf(&model),
+            static_transforms: grasp_report::camera_transforms(&scenario.cameras, 0),
+            transforms: Some(grasp_report::robot_transforms(
+                &model,
+                &scenario.q_start,
+                model.finger_opening_m,
+                0,
+            )),
+            scene: grasp_report::scene_markers(&scenario.scene, 0),
+            cloud: grasp_report::cloud_msg(&self.cloud, 0)
+                .map_err(|e| RecordError::Log(e.to_string()))?,
+            candidates,
+            ranking,
+            run: RunMetadata {
+                seed,
+                policy: String::new(),
+                tool_version: env!("CARGO_PKG_VERSION").to_string(),
+                extra,
+            },
+            scenario: Some(ScenarioFile {
+                name: scenario_path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "scenario.toml".into()),
+                text: scenario.text.clone(),
+            }),
+            stamp_nanos: 0,
+        })
     }
 }

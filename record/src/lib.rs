@@ -22,4 +22,6 @@ pub enum RecordError {
     Locomo(String),
     #[error("scene: {0}")]
     Scene(String),
+    #[error("log: {0}")]
+    Log(String),
 }
