@@ -299,3 +299,56 @@ fn grasps_log_opens_in_rerun() {
         String::from_utf8_lossy(&verify.stderr)
     );
 }
+
+/// The grasp log decodes with the libraries Foxglove uses (`@mcap/core`, `@foxglove/rosmsg`,
+/// `@foxglove/rosmsg2-serialization`), from the schemas in the file alone, and the values match.
+/// Needs node and `npm ci --prefix tests/foxglove` (`.ci/run` does it); fails without them.
+#[test]
+fn grasps_log_decodes_with_foxglove_libraries() {
+    let path = scenario_path("task2.toml");
+    let log = tmp("foxglove_task2.mcap");
+    let (code, out, err) = graspcue(&[
+        "grasps",
+        "--scenario",
+        &path,
+        "--json",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ours: Value = serde_json::from_str(&out).unwrap();
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/foxglove/decode.mjs");
+    let out = Command::new("node")
+        .arg(&script)
+        .arg(&log)
+        .output()
+        .unwrap_or_else(|e| panic!("node must be installed: {e}"));
+    assert!(
+        out.status.success(),
+        "Foxglove's decoders failed (run `npm ci --prefix tests/foxglove`): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let summary = &lines.last().unwrap()["summary"];
+    assert_eq!(summary["messages"], 7);
+    let ranking = lines
+        .iter()
+        .find(|l| l["schema"] == "graspcue_msgs/msg/GraspRanking")
+        .unwrap();
+    assert_eq!(ranking["candidates"], ours["pool_size"]);
+    assert_eq!(ranking["raw"], ours["raw_count"]);
+    let h = ranking["first_cost_h"].as_f64().unwrap();
+    assert_eq!(h, ours["candidates"][0]["H"].as_f64().unwrap());
+    let cloud = lines
+        .iter()
+        .find(|l| l["schema"] == "sensor_msgs/msg/PointCloud2")
+        .unwrap();
+    assert_eq!(cloud["width"], ours["cloud_points"]);
+    assert_eq!(
+        cloud["fields"],
+        serde_json::json!(["x", "y", "z", "normal_x", "normal_y", "normal_z"])
+    );
+}
