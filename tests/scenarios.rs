@@ -506,6 +506,10 @@ fn bad_scenarios_name_the_file_line_and_field() {
         &good.replacen("delta_m = 0.01", "delta_m = 0.0", 1),
         &["cost.delta_m"],
     );
+    check_scenario_error(
+        &good.replacen("dt_secs = 0.05", "dt_secs = 0.000001", 1),
+        &["task.dt_secs", "samples"],
+    );
     let err = Scenario::load(Path::new("/nonexistent/scenario.toml"))
         .unwrap_err()
         .to_string();

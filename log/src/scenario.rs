@@ -712,6 +712,16 @@ impl Scenario {
                 }
                 let trajectory =
                     Trajectory::new(wps).map_err(|e| v.err("task.waypoints", e.to_string()))?;
+                let samples = (trajectory.end_secs() - trajectory.start_secs()) / ts.dt_secs;
+                if ts.dt_secs < 1e-4 || samples > 100_000.0 {
+                    return Err(v.err(
+                        "task.dt_secs",
+                        format!(
+                            "{} s gives {samples:.0} samples; at least 1e-4 s and at most 100000 samples",
+                            ts.dt_secs
+                        ),
+                    ));
+                }
                 Some(Task {
                     object,
                     dt_secs: ts.dt_secs,
