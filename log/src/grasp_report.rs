@@ -301,9 +301,9 @@ pub fn robot_transforms(
     let mut data = Data::new(model);
     fk(model, &mut data, q);
     let mut transforms = Vec::new();
-    let mut parent = data.world_from_link(0);
+    let mut parent = *data.world_from_link(0);
     for i in 1..=7 {
-        let child = data.world_from_link(i);
+        let child = *data.world_from_link(i);
         let rel = parent.inverse().compose(&child).to_isometry();
         transforms.push(transform_stamped(
             stamp_nanos,

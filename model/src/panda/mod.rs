@@ -470,10 +470,11 @@ impl Data {
     }
 
     /// `world_from_link` for link 0 (the base, identity) to 7.
-    pub fn world_from_link(&self, link: usize) -> Transform {
+    #[inline]
+    pub fn world_from_link(&self, link: usize) -> &Transform {
         match link {
-            1..=7 => self.world_from_frame[link - 1],
-            _ => Transform::IDENTITY,
+            1..=7 => &self.world_from_frame[link - 1],
+            _ => &Transform::IDENTITY,
         }
     }
 }
