@@ -4,7 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::panda::{
-    crba, fk, frame_jacobian, ik, rnea, Data, FrameId, IkOptions, JointVector, Model,
+    crba, fk, frame_jacobian, frame_jacobian_into, ik, rnea, Data, FrameId, IkOptions, JointVector,
+    Model,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::hint::black_box;
@@ -34,6 +35,14 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("fk+jacobian/tcp", |b| {
+        let mut jac = graspcue_model::panda::Jacobian::zeros();
+        b.iter(|| {
+            fk(&model, &mut data, black_box(&q));
+            frame_jacobian_into(&data, FrameId::Tcp, &mut jac);
+            black_box(&jac);
+        })
+    });
+    c.bench_function("fk+jacobian/tcp_by_value", |b| {
         b.iter(|| {
             fk(&model, &mut data, black_box(&q));
             frame_jacobian(&data, FrameId::Tcp)

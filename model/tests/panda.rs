@@ -414,3 +414,19 @@ fn ik_reports_unreachable_and_invalid_targets() {
     assert_ne!(result.status, IkStatus::Converged);
     assert!(result.position_error_m > 1e-3 || result.rotation_error_rad > 1e-3);
 }
+
+#[test]
+fn jacobian_into_a_dirty_buffer_equals_the_returned_one() {
+    use graspcue_model::panda::{frame_jacobian_into, Jacobian};
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut buf = Jacobian::repeat(f64::NAN);
+    for _ in 0..20 {
+        fk(&model, &mut data, &random_q(&model, &mut rng, 0.0));
+        for frame in FrameId::ALL.into_iter().chain([FrameId::Link(9)]) {
+            frame_jacobian_into(&data, frame, &mut buf);
+            assert_eq!(buf, frame_jacobian(&data, frame), "{frame:?}");
+        }
+    }
+}

@@ -2,7 +2,7 @@
 
 use super::{Data, FrameId, Jacobian, JointVector, Model, NQ};
 use crate::se3::Transform;
-use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3};
 
 /// Forward kinematics of every frame: fills `data.world_from_frame`.
 ///
@@ -53,16 +53,41 @@ pub fn tcp_pose(data: &Data) -> Isometry3<f64> {
 #[inline]
 pub fn point_jacobian(data: &Data, link: usize, world_point: &Vector3<f64>) -> Jacobian {
     let mut jac = Jacobian::zeros();
-    for j in 0..link.min(NQ) {
-        let frame = &data.world_from_frame[j];
-        let axis: Vector3<f64> = frame.rotation.column(2).into_owned();
-        let lin = axis.cross(&(world_point - frame.translation));
-        jac.set_column(
-            j,
-            &Vector6::new(lin.x, lin.y, lin.z, axis.x, axis.y, axis.z),
-        );
-    }
+    point_jacobian_into(data, link, world_point, &mut jac);
     jac
+}
+
+/// [`point_jacobian`] written into `jac` (every entry overwritten), for loops that keep one
+/// Jacobian buffer, as Pinocchio's `computeFrameJacobian` does.
+#[inline]
+pub fn point_jacobian_into(
+    data: &Data,
+    link: usize,
+    world_point: &Vector3<f64>,
+    jac: &mut Jacobian,
+) {
+    let n = link.min(NQ);
+    // Column-major storage: column j is elements 6j..6j+6.
+    let cols = jac.as_mut_slice();
+    for (j, frame) in data.world_from_frame[..n].iter().enumerate() {
+        let r = &frame.rotation;
+        let axis = Vector3::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]);
+        let lin = axis.cross(&(world_point - frame.translation));
+        cols[6 * j..6 * j + 6].copy_from_slice(&[lin.x, lin.y, lin.z, axis.x, axis.y, axis.z]);
+    }
+    cols[6 * n..].fill(0.0);
+}
+
+/// [`frame_jacobian`] written into `jac`.
+#[inline]
+pub fn frame_jacobian_into(data: &Data, frame: FrameId, jac: &mut Jacobian) {
+    match frame.index() {
+        Some(idx) => {
+            let p = data.world_from_frame[idx].translation;
+            point_jacobian_into(data, frame.link(), &p, jac)
+        }
+        None => jac.fill(0.0),
+    }
 }
 
 /// Geometric Jacobian of a frame's origin (6×7, linear rows first, base frame).

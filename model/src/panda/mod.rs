@@ -24,7 +24,8 @@ pub use dynamics::{coriolis, crba, friction, gravity, potential_energy, rnea};
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, IkOptions, IkResult, IkStatus};
 pub use kinematics::{
-    body_point_jacobian, body_points, fk, frame_jacobian, point_jacobian, tcp_pose,
+    body_point_jacobian, body_points, fk, frame_jacobian, frame_jacobian_into, point_jacobian,
+    point_jacobian_into, tcp_pose,
 };
 
 use crate::se3::Transform;
