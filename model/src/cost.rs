@@ -16,7 +16,7 @@
 //! The base-frame gradient (HG-1's `∂H/∂x`, eq. 6) is `R̄_c(0) ∂H/∂ε`, with the object's
 //! orientation at the first sample.
 
-use crate::panda::{fk, frame_jacobian, Data, FrameId, JointVector, Model, NQ};
+use crate::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model, NQ};
 use crate::scene::trajectory::Sample;
 use crate::scene::Polytope;
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -147,6 +147,7 @@ pub fn path_cost(
     let mut grad = Vector6::zeros();
     let mut singular = Vec::new();
     let mut total = 0.0;
+    let mut jac = Jacobian::zeros();
     for (k, (q, s)) in path_q.iter().zip(samples).enumerate() {
         fk(model, data, q);
         let mut dh_dq = JointVector::zeros();
@@ -162,7 +163,7 @@ pub fn path_cost(
         total += h * params.dt_secs;
         if with_gradient {
             // J⁺ᵀ ∂h/∂qᵀ = (J Jᵀ)⁻¹ J ∂h/∂qᵀ.
-            let jac = frame_jacobian(data, FrameId::Tcp);
+            frame_jacobian_into(data, FrameId::Tcp, &mut jac);
             let jjt: Matrix6<f64> = jac * jac.transpose();
             match jjt.cholesky() {
                 Some(chol) => {
