@@ -352,3 +352,52 @@ fn grasps_log_decodes_with_foxglove_libraries() {
         serde_json::json!(["x", "y", "z", "normal_x", "normal_y", "normal_z"])
     );
 }
+
+/// `[locomo] rerank_distance = "dual_quaternion"` re-ranks by the dual-quaternion pose error
+/// (seed 001 §III.A's option); the log verifies with it, and the distances differ from the
+/// Cartesian ones.
+#[test]
+fn dual_quaternion_reranking_is_logged_and_verifies() {
+    let text = std::fs::read_to_string(scenario_path("task1.toml")).unwrap();
+    let dq = text.replacen(
+        "[locomo]\n",
+        "[locomo]\nrerank_distance = \"dual_quaternion\"\n",
+        1,
+    );
+    assert_ne!(dq, text);
+    let path = tmp("task1_dq.toml");
+    std::fs::write(&path, dq).unwrap();
+    let log = tmp("task1_dq.mcap");
+    let (code, out, err) = graspcue(&[
+        "grasps",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--json",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let with_dq: Value = serde_json::from_str(&out).unwrap();
+    let (code, out, _) = graspcue(&[
+        "grasps",
+        "--scenario",
+        &scenario_path("task1.toml"),
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let with_t: Value = serde_json::from_str(&out).unwrap();
+    let d = |v: &Value| -> Vec<f64> {
+        v["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["hand_distance"].as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (d(&with_dq), d(&with_t));
+    assert_eq!(a.len(), b.len());
+    // sqrt(|ω|² + |V⁻¹t|²) with |V⁻¹t| ≥ |t|: never smaller than the Cartesian distance.
+    assert!(a.iter().zip(&b).all(|(x, y)| x + 1e-12 >= *y) && a != b);
+    let (code, out, err) = graspcue(&["verify", log.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+}

@@ -71,6 +71,7 @@
 //! candidate_voxel_m = 0.008           # one contact candidate per voxel (omit: every point)
 //! finger_pad = false                  # eq. (10) pad moment instead of the per-point value
 //! objects_only = true                 # contacts only on object points (obstacles still block)
+//! rerank_distance = "translation"     # eq. (13) distance: "translation" or "dual_quaternion"
 //! nms_translation_m = 0.01            # teleop pool: pose-space non-maximum suppression ...
 //! nms_rotation_rad = 0.2618
 //! top_k = 64                          # ... and a cap
@@ -87,7 +88,7 @@
 
 use graspcue_model::camera::{look_at, DepthCamera, Intrinsics};
 use graspcue_model::cost::CostParams;
-use graspcue_model::locomo::{ContactMoment, LocomoParams};
+use graspcue_model::locomo::{ContactMoment, DistanceKind, LocomoParams};
 use graspcue_model::panda::{JointVector, Model};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
 use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, Table};
@@ -152,6 +153,7 @@ fn default_locomo_section() -> LocomoSection {
         candidate_voxel_m: None,
         finger_pad: false,
         objects_only: true,
+        rerank_distance: RerankDistance::Translation,
         nms_translation_m: None,
         nms_rotation_rad: None,
         top_k: None,
@@ -211,6 +213,15 @@ pub struct ViewSection {
     pub look_at_m: [f64; 3],
 }
 
+/// The `[locomo] rerank_distance` choice.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RerankDistance {
+    #[default]
+    Translation,
+    DualQuaternion,
+}
+
 fn default_true() -> bool {
     true
 }
@@ -228,6 +239,9 @@ pub struct LocomoSection {
     /// Contacts only on object points (default true: the camera's labels segment the scene).
     #[serde(default = "default_true")]
     pub objects_only: bool,
+    /// Distance of the eq. (13) re-ranking: "translation" (the seed's) or "dual_quaternion".
+    #[serde(default)]
+    pub rerank_distance: RerankDistance,
     pub nms_translation_m: Option<f64>,
     pub nms_rotation_rad: Option<f64>,
     pub top_k: Option<usize>,
@@ -402,6 +416,8 @@ pub struct Scenario {
     pub cameras: Vec<DepthCamera>,
     pub merge_voxel_m: Option<f64>,
     pub locomo: LocomoParams,
+    /// The distance of seed 001 eq. (13).
+    pub rerank_distance: DistanceKind,
     pub seed: u64,
 }
 
@@ -761,6 +777,10 @@ impl Scenario {
             cameras,
             merge_voxel_m,
             locomo,
+            rerank_distance: match file.locomo.rerank_distance {
+                RerankDistance::Translation => DistanceKind::Translation,
+                RerankDistance::DualQuaternion => DistanceKind::DualQuaternion,
+            },
             seed: file.seed,
             path: path.to_path_buf(),
             text: text.to_string(),

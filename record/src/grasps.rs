@@ -12,8 +12,7 @@ use graspcue_model::evaluate::{
     classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion,
 };
 use graspcue_model::locomo::{
-    attach_object_frames, generate, rerank, DistanceKind, GraspCandidate, ParallelGripper,
-    PointCloud, Rerank,
+    attach_object_frames, generate, rerank, GraspCandidate, ParallelGripper, PointCloud, Rerank,
 };
 use graspcue_model::panda::{fk, Data, FrameId, Model};
 use nalgebra::Isometry3;
@@ -116,7 +115,7 @@ pub fn plan_grasps<R: Rng + ?Sized>(
     let classes = classify(&class_costs(&evaluations));
     fk(&model, &mut data, &scenario.q_start);
     let world_from_hand = data.world_from(FrameId::Tcp).to_isometry();
-    let reranked = rerank(&candidates, &world_from_hand, DistanceKind::Translation);
+    let reranked = rerank(&candidates, &world_from_hand, scenario.rerank_distance);
     Ok(GraspPlan {
         cloud,
         candidates,

@@ -23,7 +23,7 @@ use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{classify, evaluate_grasp, GraspClass, TaskMotion};
-use graspcue_model::locomo::{rerank_poses, DistanceKind};
+use graspcue_model::locomo::rerank_poses;
 use graspcue_model::panda::{Data, Model};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::SeedableRng;
@@ -357,7 +357,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         // Seed 001 eq. (13) from the start TCP pose, on the logged poses and scores.
         let poses: Vec<Isometry3<f64>> = m.candidates.iter().map(|c| iso(&c.pose_base)).collect();
         let scores: Vec<f64> = m.candidates.iter().map(|c| c.score_r).collect();
-        if let Ok(r) = rerank_poses(&poses, &scores, &world_from_hand, DistanceKind::Translation) {
+        if let Ok(r) = rerank_poses(&poses, &scores, &world_from_hand, scenario.rerank_distance) {
             for (i, c) in m.candidates.iter().enumerate() {
                 reranked.compare((r.scores[i] - c.score_r_prime).abs(), || {
                     format!(
