@@ -430,3 +430,42 @@ fn jacobian_into_a_dirty_buffer_equals_the_returned_one() {
         }
     }
 }
+
+#[test]
+fn ik_null_space_posture_moves_the_elbow_not_the_tcp() {
+    // The same TCP target solved toward two different postures: the TCP is reached both times,
+    // and each solution lies nearer its own posture (the redundant joint was used).
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let q0 = Model::q_ready();
+    fk(&model, &mut data, &q0);
+    let target = Isometry3::from_parts(
+        Translation3::new(0.05, 0.02, -0.03),
+        UnitQuaternion::identity(),
+    ) * data.world_from(FrameId::Tcp).to_isometry();
+    let mut posture_a = q0;
+    posture_a[2] = 0.6;
+    let mut posture_b = q0;
+    posture_b[2] = -0.6;
+    let solve = |posture: JointVector, data: &mut Data| {
+        let options = IkOptions {
+            restarts: 0,
+            posture: Some(posture),
+            posture_gain: 0.3,
+            max_iterations: 400,
+            ..IkOptions::default()
+        };
+        ik(&model, data, &target, &q0, &options)
+    };
+    let a = solve(posture_a, &mut data);
+    let b = solve(posture_b, &mut data);
+    assert!(a.converged() && b.converged(), "{a:?} {b:?}");
+    assert!(
+        (a.q[2] - b.q[2]).abs() > 0.05,
+        "q3 {} vs {}",
+        a.q[2],
+        b.q[2]
+    );
+    assert!((a.q - posture_a).norm() < (b.q - posture_a).norm());
+    assert!((b.q - posture_b).norm() < (a.q - posture_b).norm());
+}
