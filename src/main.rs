@@ -6,19 +6,19 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use graspcue_log::cost_report;
 use graspcue_log::grasp_log::write_grasp_log;
-use graspcue_record::grasps::plan_grasps;
-
-mod demo;
 use graspcue_log::robot_state::RobotState;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
 use graspcue_model::panda::{JointVector, Model, NQ};
+use graspcue_record::grasps::plan_grasps;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mod demo;
 
 #[derive(Parser)]
 #[command(
