@@ -12,27 +12,9 @@ use graspcue_model::locomo::{
 use nalgebra::{Point3, Vector3};
 use std::hint::black_box;
 
-/// Points on the faces of an axis-aligned box on cell-centred grids of spacing about `s`,
-/// outward normals.
+/// Points on the faces of an axis-aligned box, spacing about `s`, outward normals.
 fn box_cloud(c: Vector3<f64>, h: Vector3<f64>, s: f64, id: usize, cloud: &mut PointCloud) {
-    for axis in 0..3 {
-        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        let nu = ((2.0 * h[u] / s).round() as usize).max(1);
-        let nv = ((2.0 * h[v] / s).round() as usize).max(1);
-        for sign in [-1.0, 1.0] {
-            for iu in 0..nu {
-                for iv in 0..nv {
-                    let mut p = Vector3::zeros();
-                    p[axis] = sign * h[axis];
-                    p[u] = -h[u] + (iu as f64 + 0.5) * 2.0 * h[u] / nu as f64;
-                    p[v] = -h[v] + (iv as f64 + 0.5) * 2.0 * h[v] / nv as f64;
-                    let mut n = Vector3::zeros();
-                    n[axis] = sign;
-                    cloud.push(Point3::from(c + p), n, Label::Object(id));
-                }
-            }
-        }
-    }
+    cloud.push_box_faces(c, h, s, Label::Object(id));
 }
 
 /// An upright cylinder (axis z) of radius `r`, height `2·hz`, centred at `c`, spacing about `s`.

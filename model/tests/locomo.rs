@@ -12,28 +12,10 @@ use parry3d_f64::shape::SharedShape;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Points on the six faces of an axis-aligned box (centre `c`, half extents `h`), on
-/// cell-centred grids of spacing about `s` (no point lies on an edge), with outward normals.
+/// Points on the six faces of an axis-aligned box (centre `c`, half extents `h`), spacing `s`.
 fn box_cloud(c: Vector3<f64>, h: Vector3<f64>, s: f64, label: Label) -> PointCloud {
     let mut cloud = PointCloud::new();
-    for axis in 0..3 {
-        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        let nu = ((2.0 * h[u] / s).round() as usize).max(1);
-        let nv = ((2.0 * h[v] / s).round() as usize).max(1);
-        for sign in [-1.0, 1.0] {
-            for iu in 0..nu {
-                for iv in 0..nv {
-                    let mut p = Vector3::zeros();
-                    p[axis] = sign * h[axis];
-                    p[u] = -h[u] + (iu as f64 + 0.5) * 2.0 * h[u] / nu as f64;
-                    p[v] = -h[v] + (iv as f64 + 0.5) * 2.0 * h[v] / nv as f64;
-                    let mut n = Vector3::zeros();
-                    n[axis] = sign;
-                    cloud.push(Point3::from(c + p), n, label);
-                }
-            }
-        }
-    }
+    cloud.push_box_faces(c, h, s, label);
     cloud
 }
 

@@ -42,6 +42,38 @@ pub struct PointCloud {
 }
 
 impl PointCloud {
+    /// Appends points on the six faces of an axis-aligned box (centre `center_m`, half extents
+    /// `half_extents_m`), on cell-centred grids of spacing about `spacing_m` (no point lies on
+    /// an edge), with outward unit normals: a synthetic object cloud for tests, benchmarks and
+    /// gripper studies. Faces in axis order x, y, z; per axis the -side first.
+    pub fn push_box_faces(
+        &mut self,
+        center_m: Vector3<f64>,
+        half_extents_m: Vector3<f64>,
+        spacing_m: f64,
+        label: Label,
+    ) {
+        let (c, h, s) = (center_m, half_extents_m, spacing_m);
+        for axis in 0..3 {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let nu = ((2.0 * h[u] / s).round() as usize).max(1);
+            let nv = ((2.0 * h[v] / s).round() as usize).max(1);
+            for sign in [-1.0, 1.0] {
+                for iu in 0..nu {
+                    for iv in 0..nv {
+                        let mut p = Vector3::zeros();
+                        p[axis] = sign * h[axis];
+                        p[u] = -h[u] + (iu as f64 + 0.5) * 2.0 * h[u] / nu as f64;
+                        p[v] = -h[v] + (iv as f64 + 0.5) * 2.0 * h[v] / nv as f64;
+                        let mut n = Vector3::zeros();
+                        n[axis] = sign;
+                        self.push(Point3::from(c + p), n, label);
+                    }
+                }
+            }
+        }
+    }
+
     /// An empty cloud.
     pub fn new() -> Self {
         Self::default()
