@@ -8,6 +8,17 @@ use serde_json::Value;
 use std::path::PathBuf;
 use std::process::Command;
 
+/// Run `graspcue grasps --scenario SCENARIO ARGS --out <tmp>/NAME`; (log path, stdout).
+fn record_log(scenario: &str, name: &str, args: &[&str]) -> (PathBuf, String) {
+    let log = tmp(name);
+    let mut all = vec!["grasps", "--scenario", scenario];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", log.to_str().unwrap()]);
+    let (code, out, err) = graspcue(&all);
+    assert_eq!(code, 0, "{err}");
+    (log, out)
+}
+
 fn vec_of(v: &Value) -> Vec<f64> {
     v.as_array()
         .unwrap()
@@ -131,23 +142,9 @@ fn grasps_json_is_ranked_and_consistent_with_cost() {
 #[test]
 fn grasps_log_decodes_in_python_and_dumps_deterministically() {
     let path = scenario_path("task1.toml");
-    let a = tmp("task1_a.mcap");
-    let b = tmp("task1_b.mcap");
-    let c = tmp("task1_c.mcap");
-    for (file, seed) in [(&a, "7"), (&b, "7"), (&c, "8")] {
-        let (code, _, err) = graspcue(&[
-            "grasps",
-            "--scenario",
-            &path,
-            "--top",
-            "3",
-            "--seed",
-            seed,
-            "--out",
-            file.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 0, "{err}");
-    }
+    let (a, _) = record_log(&path, "task1_a.mcap", &["--top", "3", "--seed", "7"]);
+    let (b, _) = record_log(&path, "task1_b.mcap", &["--top", "3", "--seed", "7"]);
+    let (c, _) = record_log(&path, "task1_c.mcap", &["--top", "3", "--seed", "8"]);
     let dump = |p: &PathBuf| {
         let (code, out, err) = graspcue(&["dump", p.to_str().unwrap()]);
         assert_eq!(code, 0, "{err}");
@@ -204,17 +201,7 @@ fn grasps_log_decodes_in_python_and_dumps_deterministically() {
 #[test]
 fn dump_reports_a_truncated_log_and_recover_repairs_it() {
     let path = scenario_path("task1.toml");
-    let full = tmp("trunc_full.mcap");
-    let (code, _, err) = graspcue(&[
-        "grasps",
-        "--scenario",
-        &path,
-        "--top",
-        "2",
-        "--out",
-        full.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (full, _) = record_log(&path, "trunc_full.mcap", &["--top", "2"]);
     let bytes = std::fs::read(&full).unwrap();
     let cut = tmp("trunc_cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
@@ -251,17 +238,7 @@ fn grasps_rejects_bad_scenarios() {
 #[test]
 fn grasps_log_opens_in_rerun() {
     let path = scenario_path("task2.toml");
-    let log = tmp("rerun_task2.mcap");
-    let (code, _, err) = graspcue(&[
-        "grasps",
-        "--scenario",
-        &path,
-        "--top",
-        "3",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (log, _) = record_log(&path, "rerun_task2.mcap", &["--top", "3"]);
     let rrd = tmp("rerun_task2.rrd");
     let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
     let out = Command::new(&rerun)
@@ -306,16 +283,7 @@ fn grasps_log_opens_in_rerun() {
 #[test]
 fn grasps_log_decodes_with_foxglove_libraries() {
     let path = scenario_path("task2.toml");
-    let log = tmp("foxglove_task2.mcap");
-    let (code, out, err) = graspcue(&[
-        "grasps",
-        "--scenario",
-        &path,
-        "--json",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (log, out) = record_log(&path, "foxglove_task2.mcap", &["--json"]);
     let ours: Value = serde_json::from_str(&out).unwrap();
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/foxglove/decode.mjs");
     let out = Command::new("node")
@@ -367,16 +335,7 @@ fn dual_quaternion_reranking_is_logged_and_verifies() {
     assert_ne!(dq, text);
     let path = tmp("task1_dq.toml");
     std::fs::write(&path, dq).unwrap();
-    let log = tmp("task1_dq.mcap");
-    let (code, out, err) = graspcue(&[
-        "grasps",
-        "--scenario",
-        path.to_str().unwrap(),
-        "--json",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (log, out) = record_log(path.to_str().unwrap(), "task1_dq.mcap", &["--json"]);
     let with_dq: Value = serde_json::from_str(&out).unwrap();
     let (code, out, _) = graspcue(&[
         "grasps",
