@@ -8,7 +8,6 @@ use graspcue_log::cost_report;
 use graspcue_log::grasp_log::write_grasp_log;
 use graspcue_log::robot_state::RobotState;
 use graspcue_log::scenario::Scenario;
-use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
 use graspcue_model::panda::{JointVector, Model, NQ};
 use graspcue_record::grasps::plan_grasps;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
@@ -240,21 +239,9 @@ fn cost(
     }
     let model = Model::panda_with_hand();
     let mut data = graspcue_model::panda::Data::new(&model);
-    let motion = TaskMotion {
-        object: task.object,
-        trajectory: &task.trajectory,
-        dt_secs: task.dt_secs,
-    };
-    let eval = evaluate_grasp(
-        &model,
-        &mut data,
-        &scenario.scene,
-        &motion,
-        &com_from_grasp,
-        opening,
-        &scenario.cost,
-        &scenario.q_start,
-    )?;
+    let eval = scenario
+        .evaluate_grasp(&model, &mut data, &com_from_grasp, opening)
+        .expect("the task was checked above")?;
     let report = cost_report::cost_json(
         &scenario.file.name,
         &scenario.scene,

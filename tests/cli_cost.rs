@@ -4,7 +4,6 @@ mod common;
 use common::*;
 
 use graspcue_log::scenario::Scenario;
-use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
 use graspcue_model::panda::{Data, Model};
 use serde_json::Value;
 
@@ -28,23 +27,10 @@ fn cost_json_reports_the_grasp_the_library_evaluates() {
     let g = s.grasp("horizontal_bar").unwrap();
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
-    let task = s.task.as_ref().unwrap();
-    let motion = TaskMotion {
-        object: task.object,
-        trajectory: &task.trajectory,
-        dt_secs: task.dt_secs,
-    };
-    let e = evaluate_grasp(
-        &model,
-        &mut data,
-        &s.scene,
-        &motion,
-        &g.com_from_grasp,
-        0.03,
-        &s.cost,
-        &s.q_start,
-    )
-    .unwrap();
+    let e = s
+        .evaluate_grasp(&model, &mut data, &g.com_from_grasp, 0.03)
+        .unwrap()
+        .unwrap();
     let h = v["H"].as_f64().unwrap();
     assert!((h - e.cost.total).abs() < 1e-9 * h.abs().max(1.0));
     let go: Vec<f64> = v["gradient_object"]

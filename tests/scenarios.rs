@@ -4,7 +4,7 @@
 
 use graspcue_log::scenario::{NamedGrasp, Scenario};
 use graspcue_model::cost::{path_cost, perturb_grasp, seed_distance, CostParams};
-use graspcue_model::evaluate::{evaluate_grasp, GraspEvaluation, TaskMotion};
+use graspcue_model::evaluate::GraspEvaluation;
 use graspcue_model::panda::{Data, IkOptions, IkStatus, Model};
 use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathIssue, PathOptions};
 use graspcue_model::scene::trajectory::{min_jerk, Trajectory, Waypoint};
@@ -22,23 +22,9 @@ fn scenario(name: &str) -> Scenario {
 fn evaluate(s: &Scenario, com_from_grasp: &Isometry3<f64>, opening_m: f64) -> GraspEvaluation {
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
-    let task = s.task.as_ref().expect("scenario has a task");
-    let motion = TaskMotion {
-        object: task.object,
-        trajectory: &task.trajectory,
-        dt_secs: task.dt_secs,
-    };
-    evaluate_grasp(
-        &model,
-        &mut data,
-        &s.scene,
-        &motion,
-        com_from_grasp,
-        opening_m,
-        &s.cost,
-        &s.q_start,
-    )
-    .unwrap()
+    s.evaluate_grasp(&model, &mut data, com_from_grasp, opening_m)
+        .expect("scenario has a task")
+        .unwrap()
 }
 
 fn named<'a>(s: &'a Scenario, name: &str) -> &'a NamedGrasp {

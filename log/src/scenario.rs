@@ -88,10 +88,11 @@
 
 use graspcue_model::camera::{look_at, DepthCamera, Intrinsics};
 use graspcue_model::cost::CostParams;
+use graspcue_model::evaluate::{evaluate_grasp, GraspEvaluation, TaskMotion};
 use graspcue_model::locomo::{ContactMoment, DistanceKind, LocomoParams};
-use graspcue_model::panda::{JointVector, Model};
+use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
-use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, Table};
+use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, SceneError, Table};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -791,6 +792,34 @@ impl Scenario {
             cost,
             grasps,
         })
+    }
+
+    /// "What would this grasp cost me later?": the post-grasp path, cost, gradient and ground
+    /// truth of `^c x_g` on the task's carried object, from the start configuration. `None`
+    /// when the scenario has no `[task]`.
+    pub fn evaluate_grasp(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        com_from_grasp: &Isometry3<f64>,
+        opening_m: f64,
+    ) -> Option<Result<GraspEvaluation, SceneError>> {
+        let task = self.task.as_ref()?;
+        let motion = TaskMotion {
+            object: task.object,
+            trajectory: &task.trajectory,
+            dt_secs: task.dt_secs,
+        };
+        Some(evaluate_grasp(
+            model,
+            data,
+            &self.scene,
+            &motion,
+            com_from_grasp,
+            opening_m,
+            &self.cost,
+            &self.q_start,
+        ))
     }
 
     /// The named grasp `name`.

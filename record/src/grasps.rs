@@ -8,9 +8,7 @@ use graspcue_log::grasp_report::{self, GraspReport};
 use graspcue_log::mcap_write::RunMetadata;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::camera::capture_views;
-use graspcue_model::evaluate::{
-    classify, evaluate_grasp, CandidateEvaluation, GraspClass, TaskMotion,
-};
+use graspcue_model::evaluate::{classify, CandidateEvaluation, GraspClass};
 use graspcue_model::locomo::{
     attach_object_frames, generate, rerank, GraspCandidate, ParallelGripper, PointCloud, Rerank,
 };
@@ -86,22 +84,10 @@ pub fn plan_grasps<R: Rng + ?Sized>(
     for c in &candidates {
         let eval = match (&scenario.task, c.object, &c.object_from_grasp) {
             (Some(task), Some(obj), Some(com_from_grasp)) if obj == task.object => {
-                let motion = TaskMotion {
-                    object: task.object,
-                    trajectory: &task.trajectory,
-                    dt_secs: task.dt_secs,
-                };
-                let e = evaluate_grasp(
-                    &model,
-                    &mut data,
-                    scene,
-                    &motion,
-                    com_from_grasp,
-                    c.opening_m,
-                    &scenario.cost,
-                    &scenario.q_start,
-                )
-                .map_err(|e| RecordError::Scene(e.to_string()))?;
+                let e = scenario
+                    .evaluate_grasp(&model, &mut data, com_from_grasp, c.opening_m)
+                    .expect("the task exists in this arm")
+                    .map_err(|e| RecordError::Scene(e.to_string()))?;
                 Some(CandidateEvaluation {
                     cost_h: e.cost.total,
                     reachable: e.path.reachable(),

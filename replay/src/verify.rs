@@ -22,7 +22,7 @@ use graspcue_log::msgs::{GraspCandidate as CandidateMsg, Pose};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_model::camera::capture_views;
-use graspcue_model::evaluate::{classify, evaluate_grasp, GraspClass, TaskMotion};
+use graspcue_model::evaluate::{classify, GraspClass};
 use graspcue_model::locomo::rerank_poses;
 use graspcue_model::panda::{Data, Model};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
@@ -291,22 +291,10 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
             });
             match &scenario.task {
                 Some(task) if task.object == obj => {
-                    let motion = TaskMotion {
-                        object: task.object,
-                        trajectory: &task.trajectory,
-                        dt_secs: task.dt_secs,
-                    };
-                    let e = evaluate_grasp(
-                        &model,
-                        &mut data,
-                        &scenario.scene,
-                        &motion,
-                        &com_from_grasp,
-                        c.opening_m,
-                        &scenario.cost,
-                        &scenario.q_start,
-                    )
-                    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+                    let e = scenario
+                        .evaluate_grasp(&model, &mut data, &com_from_grasp, c.opening_m)
+                        .expect("the task exists in this arm")
+                        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
                     // H is only defined on a reachable path (elsewhere it sums best-effort IK).
                     if e.path.reachable() {
                         cost_h.compare(
