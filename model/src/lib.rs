@@ -20,6 +20,8 @@
 //! - [`evaluate`]: one grasp against a task: path, cost, gradient, ground truth.
 //! - [`locomo`]: LoCoMo grasp generation on point clouds (seed 001 §II.B–C), gripper models.
 //! - [`camera`]: the simulated RGB-D camera.
+//! - [`teleop`]: the laws of the teleoperation loop: masters, slave, couplings, cue policies,
+//!   the simulated operator.
 
 pub mod camera;
 pub mod contact;
@@ -30,3 +32,4 @@ pub mod panda;
 pub mod post_grasp;
 pub mod scene;
 pub mod se3;
+pub mod teleop;

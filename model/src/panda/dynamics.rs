@@ -156,3 +156,29 @@ pub fn crba(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
     }
     data.mass_matrix
 }
+
+/// Forward dynamics: the joint accelerations of `(M(q) + added_inertia) qdd = tau - c(q, qd) -
+/// g(q) - friction(qd)`, with `M` from [`crba`] and `c + g` from one [`rnea`] at `qdd = 0`
+/// (the trial loop's integrator, semi-implicit Euler, calls this once per arm and tick).
+/// `added_inertia` is a symmetric positive semi-definite joint-space inertia carried along,
+/// e.g. the operator's hand mass `J_vᵀ m_h J_v`. `None` when the matrix is not positive definite
+/// (never for the Panda's identified parameters). Fills `data.mass_matrix` with `M(q)` alone and
+/// `data.bias` with `c + g`.
+pub fn forward_dynamics(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    tau: &JointVector,
+    added_inertia: Option<&MassMatrix>,
+) -> Option<JointVector> {
+    let bias = rnea(model, data, q, qd, &JointVector::zeros());
+    data.bias = bias;
+    let mut m = crba(model, data, q);
+    if let Some(a) = added_inertia {
+        m += a;
+    }
+    let rhs = tau - bias - friction(model, qd);
+    let chol = nalgebra::Cholesky::new(m)?;
+    Some(chol.solve(&rhs))
+}

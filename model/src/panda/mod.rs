@@ -20,7 +20,7 @@ mod geometry;
 pub mod ik;
 mod kinematics;
 
-pub use dynamics::{coriolis, crba, friction, gravity, potential_energy, rnea};
+pub use dynamics::{coriolis, crba, forward_dynamics, friction, gravity, potential_energy, rnea};
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, IkOptions, IkResult, IkStatus};
 pub use kinematics::{
@@ -443,6 +443,8 @@ pub struct Data {
     pub(crate) composite_inertia: [Matrix3<f64>; NQ],
     /// The mass matrix computed by the last [`crba`] call.
     pub mass_matrix: MassMatrix,
+    /// `c(q, qd) + g(q)` of the last [`forward_dynamics`] call.
+    pub bias: JointVector,
 }
 
 impl Data {
@@ -459,6 +461,7 @@ impl Data {
             composite_first_moment: [Vector3::zeros(); NQ],
             composite_inertia: [Matrix3::zeros(); NQ],
             mass_matrix: MassMatrix::zeros(),
+            bias: JointVector::zeros(),
         }
     }
 

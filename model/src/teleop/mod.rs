@@ -1,0 +1,25 @@
+//! The laws of the teleoperation loop, as pure functions of state (the loop itself lives in
+//! `graspcue-record`; replay calls the same functions).
+//!
+//! - [`device`]: the two masters and the slave. A second Panda with joint mirroring and
+//!   dynamics compensation (seed 000 eqs. (5), (7), (8)); a 6-DoF impedance device with
+//!   Cartesian bilateral spring–damper coupling (seed 001 eqs. (1)–(3)); both arms integrated
+//!   with [`crate::panda::forward_dynamics`] (CRBA + Cholesky, RNEA for `c + g`, friction).
+//! - [`cue`]: the cue policies as values ([`cue::Policy`]): P1 (none) and P7 (HG-2, seed 000
+//!   eqs. (9)–(11)), with the zone function and the repulsion shaping.
+//! - [`operator`]: the simulated operator (seeded, stochastic): intuitive first target,
+//!   minimum-jerk submovements timed by Fitts' law, hand impedance, reaction delay, motor
+//!   noise, re-targeting on a persistent cue, the grasp decision.
+//! - [`motion`]: minimum-jerk SE(3) submovements with their velocity and acceleration.
+//!
+//! Frames: the slave's base `panda_link0` is the world. The Panda master's joint space is the
+//! slave's (mirroring), so poses of the master's TCP in its own base compare directly with the
+//! slave's; the impedance device has its own workspace, mapped to the slave's by a scale factor.
+
+pub mod cue;
+pub mod device;
+pub mod motion;
+pub mod operator;
+
+/// A 6-vector: linear part first (force N or velocity m/s), then angular (torque N·m or rad/s).
+pub type Vector6 = nalgebra::Vector6<f64>;

@@ -1,0 +1,656 @@
+//! The simulated operator of SPEC.md: a seeded, stochastic model of a person at the master.
+//!
+//! - **Targets**: the operator aims at one candidate of the carried object at a time; the first
+//!   is the intuitive one (the scenario names it).
+//! - **Reaching** is a sequence of minimum-jerk submovements ([`super::motion`]): first to the
+//!   pre-grasp pose (the grasp backed off along its approach axis), then to the grasp. Each
+//!   submovement's duration follows Fitts' law; its end point carries signal-dependent noise
+//!   (standard deviation proportional to its amplitude, Harris & Wolpert 1998), so corrective
+//!   submovements follow. A correction shifts the reference by the error the operator *sees*
+//!   (the slave's hand, through the reaction delay), so a steady push is answered by a steady
+//!   counter-force, as a person leans against a spring.
+//! - **Hand impedance**: the hand is a mass–spring–damper on that reference,
+//!   `W_h = K (x_ref - x) + B (xd_ref - xd) + m_h xdd_ref` (+ rotation), plus motor noise (an
+//!   Ornstein–Uhlenbeck force). The hand's mass is added to the device's inertia by the device.
+//! - **Reaction delay**: every decision reads the percept (hand pose and twist, the cue force)
+//!   as it was `reaction_delay_secs` ago.
+//! - **Re-targeting**: when the perceived cue force pushes against the direction to the target
+//!   or sideways by more than a threshold, continuously for a dwell time, the operator takes the
+//!   candidate the cue points to (largest cosine between the cue force and the direction to the
+//!   candidate, at least `retarget_min_cosine`), and marks a target that repelled as rejected.
+//! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
+//!   up to the finger-swapped twin) and nearly still, the operator closes the gripper.
+//!
+//! Everything random comes from the `rng` the caller passes (the trial's operator stream).
+
+use super::motion::{fitts_duration_secs, PoseReference, Submovement};
+use super::Vector6;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// Every parameter of the operator (defaults in [`OperatorParams::default`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatorParams {
+    /// Hand mass moving with the device, kg.
+    pub hand_mass_kg: f64,
+    /// Hand translational damping, N·s/m.
+    pub hand_damping_n_s_per_m: f64,
+    /// Hand translational stiffness, N/m.
+    pub hand_stiffness_n_per_m: f64,
+    /// Hand rotational stiffness, N·m/rad.
+    pub hand_stiffness_nm_per_rad: f64,
+    /// Hand rotational damping, N·m·s/rad.
+    pub hand_damping_nm_s_per_rad: f64,
+    /// Reaction delay of perception and decisions, s.
+    pub reaction_delay_secs: f64,
+    /// Fitts' law intercept `a`, s.
+    pub fitts_a_secs: f64,
+    /// Fitts' law slope `b`, s/bit.
+    pub fitts_b_secs_per_bit: f64,
+    /// Metres of Fitts distance per radian of rotation.
+    pub rotation_radius_m: f64,
+    /// Submovement end-point noise: standard deviation per unit amplitude.
+    pub endpoint_noise_ratio: f64,
+    /// Motor noise force (per axis, stationary standard deviation), N.
+    pub force_noise_n: f64,
+    /// Motor noise torque (per axis), N·m.
+    pub torque_noise_nm: f64,
+    /// Correlation time of the motor noise, s.
+    pub noise_time_constant_secs: f64,
+    /// Pre-grasp back-off along the approach axis, m.
+    pub pre_grasp_offset_m: f64,
+    /// Position tolerance that ends the pre-grasp stage, m.
+    pub pre_grasp_tolerance_m: f64,
+    /// Grasp position tolerance, m.
+    pub grasp_tolerance_m: f64,
+    /// Grasp orientation tolerance, rad.
+    pub grasp_tolerance_rad: f64,
+    /// "Nearly still": hand speed below this, m/s ...
+    pub still_speed_m_per_s: f64,
+    /// ... and angular speed below this, rad/s.
+    pub still_angular_speed_rad_per_s: f64,
+    /// Cue force that counts as pushing elsewhere or repelling, N.
+    pub retarget_force_n: f64,
+    /// How long the push must persist, s.
+    pub retarget_dwell_secs: f64,
+    /// Smallest cosine between the cue force and the direction to a new target.
+    pub retarget_min_cosine: f64,
+    /// At most this many re-targetings per trial.
+    pub max_retargets: u32,
+}
+
+impl Default for OperatorParams {
+    fn default() -> Self {
+        OperatorParams {
+            hand_mass_kg: 1.5,
+            hand_damping_n_s_per_m: 15.0,
+            hand_stiffness_n_per_m: 300.0,
+            hand_stiffness_nm_per_rad: 3.0,
+            hand_damping_nm_s_per_rad: 0.3,
+            reaction_delay_secs: 0.15,
+            fitts_a_secs: 0.3,
+            fitts_b_secs_per_bit: 0.2,
+            rotation_radius_m: 0.05,
+            endpoint_noise_ratio: 0.04,
+            force_noise_n: 0.3,
+            torque_noise_nm: 0.01,
+            noise_time_constant_secs: 0.05,
+            pre_grasp_offset_m: 0.06,
+            pre_grasp_tolerance_m: 0.02,
+            grasp_tolerance_m: 0.01,
+            grasp_tolerance_rad: 0.15,
+            still_speed_m_per_s: 0.02,
+            still_angular_speed_rad_per_s: 0.2,
+            retarget_force_n: 1.5,
+            retarget_dwell_secs: 0.3,
+            retarget_min_cosine: 0.5,
+            max_retargets: 4,
+        }
+    }
+}
+
+/// What the operator senses at one tick (before the delay).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Percept {
+    pub time_secs: f64,
+    /// The slave's TCP (what the operator watches).
+    pub world_from_hand: Isometry3<f64>,
+    /// Its twist, linear then angular.
+    pub hand_twist: Vector6,
+    /// The cue force felt at the hand, base-frame axes, N.
+    pub cue_force_n: Vector3<f64>,
+}
+
+/// A candidate the operator may aim at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatorTarget {
+    /// Index in the pool.
+    pub index: usize,
+    pub world_from_grasp: Isometry3<f64>,
+}
+
+/// Which pose the operator is reaching for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Waiting out the reaction delay at the start.
+    Start,
+    PreGrasp,
+    Grasp,
+}
+
+impl Stage {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stage::Start => "start",
+            Stage::PreGrasp => "reach",
+            Stage::Grasp => "approach",
+        }
+    }
+}
+
+/// Why the operator changed target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RetargetReason {
+    /// The cue pushed away from the target.
+    Repelled,
+    /// The cue pushed sideways.
+    PulledElsewhere,
+}
+
+/// What the operator decided this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Decision {
+    Continue,
+    Retarget {
+        from: usize,
+        to: usize,
+        reason: RetargetReason,
+    },
+    /// Close the gripper on this pool candidate.
+    Grasp {
+        index: usize,
+    },
+}
+
+/// The operator's state.
+#[derive(Clone, Debug)]
+pub struct Operator {
+    params: OperatorParams,
+    targets: Vec<OperatorTarget>,
+    current: usize,
+    rejected: Vec<bool>,
+    stage: Stage,
+    movement: Submovement,
+    /// Ring buffer of percepts covering the reaction delay.
+    percepts: Vec<Percept>,
+    slots: usize,
+    head: usize,
+    filled: usize,
+    push_secs: f64,
+    refractory_until_secs: f64,
+    retargets: u32,
+    noise: Vector6,
+}
+
+/// A standard normal draw (Box–Muller on two uniforms of `rng`).
+pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+}
+
+fn gaussian_vector<R: Rng + ?Sized>(rng: &mut R, sigma: f64) -> Vector3<f64> {
+    Vector3::new(
+        standard_normal(rng),
+        standard_normal(rng),
+        standard_normal(rng),
+    ) * sigma
+}
+
+/// The rotation of `target` or its finger-swapped twin (half turn about its z), whichever is
+/// nearer `current`.
+pub fn nearest_twin_rotation(
+    target: &UnitQuaternion<f64>,
+    current: &UnitQuaternion<f64>,
+) -> UnitQuaternion<f64> {
+    let twin = target * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+    if twin.angle_to(current) < target.angle_to(current) {
+        twin
+    } else {
+        *target
+    }
+}
+
+/// The operator's hand wrench on a device at `pose` with `twist`, tracking `reference`, in the
+/// device's frame: `K (x_ref - x) + B (xd_ref - xd) + m_h xdd_ref`, and for rotation
+/// `K_r log(R_ref Rᵀ) + B_r (w_ref - w)`. Motor noise is added by the caller.
+pub fn hand_wrench(
+    params: &OperatorParams,
+    reference: &PoseReference,
+    pose: &Isometry3<f64>,
+    twist: &Vector6,
+) -> Vector6 {
+    let dp = reference.world_from_ref.translation.vector - pose.translation.vector;
+    let dr = (reference.world_from_ref.rotation * pose.rotation.inverse()).scaled_axis();
+    let mut w = Vector6::zeros();
+    for i in 0..3 {
+        w[i] = params.hand_stiffness_n_per_m * dp[i]
+            + params.hand_damping_n_s_per_m * (reference.velocity[i] - twist[i])
+            + params.hand_mass_kg * reference.acceleration[i];
+        w[i + 3] = params.hand_stiffness_nm_per_rad * dr[i]
+            + params.hand_damping_nm_s_per_rad * (reference.velocity[i + 3] - twist[i + 3]);
+    }
+    w
+}
+
+impl Operator {
+    /// An operator at `world_from_start` (the hand at rest), aiming first at `targets[first]`.
+    /// `dt_secs` sizes the delay buffer. `targets` must not be empty.
+    pub fn new(
+        params: OperatorParams,
+        targets: Vec<OperatorTarget>,
+        first: usize,
+        world_from_start: Isometry3<f64>,
+        dt_secs: f64,
+    ) -> Operator {
+        let slots = (params.reaction_delay_secs / dt_secs).round().max(0.0) as usize + 1;
+        let n = targets.len();
+        Operator {
+            params,
+            current: first.min(n.saturating_sub(1)),
+            rejected: vec![false; n],
+            targets,
+            stage: Stage::Start,
+            movement: Submovement::new(world_from_start, world_from_start, 0.0, 1.0),
+            percepts: Vec::with_capacity(slots),
+            slots,
+            head: 0,
+            filled: 0,
+            push_secs: 0.0,
+            refractory_until_secs: 0.0,
+            retargets: 0,
+            noise: Vector6::zeros(),
+        }
+    }
+
+    pub fn params(&self) -> &OperatorParams {
+        &self.params
+    }
+
+    /// Pool index of the current target.
+    pub fn target_index(&self) -> Option<usize> {
+        self.targets.get(self.current).map(|t| t.index)
+    }
+
+    pub fn stage(&self) -> Stage {
+        self.stage
+    }
+
+    pub fn retargets(&self) -> u32 {
+        self.retargets
+    }
+
+    /// The reference at `time_secs` (task frame).
+    pub fn reference(&self, time_secs: f64) -> PoseReference {
+        self.movement.at(time_secs)
+    }
+
+    fn remember(&mut self, p: Percept) -> Percept {
+        let cap = self.slots;
+        if self.percepts.len() < cap {
+            self.percepts.push(p);
+        } else {
+            self.percepts[self.head] = p;
+        }
+        self.head = (self.head + 1) % cap;
+        self.filled = (self.filled + 1).min(cap);
+        // The oldest slot is the one written `cap - 1` ticks ago.
+        if self.filled < cap {
+            self.percepts[0]
+        } else {
+            self.percepts[self.head]
+        }
+    }
+
+    fn aim(&self, stage: Stage, hand: &Isometry3<f64>) -> Isometry3<f64> {
+        let t = &self.targets[self.current].world_from_grasp;
+        let rotation = nearest_twin_rotation(&t.rotation, &hand.rotation);
+        let mut position = t.translation.vector;
+        if stage == Stage::PreGrasp {
+            position -= (t.rotation * Vector3::z()) * self.params.pre_grasp_offset_m;
+        }
+        Isometry3::from_parts(Translation3::from(position), rotation)
+    }
+
+    /// Plan a submovement starting at the current reference, correcting by what the operator
+    /// sees: `goal = ref + (aim - hand)` plus end-point noise.
+    fn plan<R: Rng + ?Sized>(&mut self, time_secs: f64, seen: &Isometry3<f64>, rng: &mut R) {
+        let aim = self.aim(self.stage, seen);
+        let now = self.movement.at(time_secs).world_from_ref;
+        let shift = aim.translation.vector - seen.translation.vector;
+        let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis();
+        let amplitude = shift.norm();
+        let angle = turn.norm();
+        let p = &self.params;
+        let noise_p = gaussian_vector(rng, p.endpoint_noise_ratio * amplitude);
+        let noise_r = gaussian_vector(rng, p.endpoint_noise_ratio * angle);
+        let goal = Isometry3::from_parts(
+            Translation3::from(now.translation.vector + shift + noise_p),
+            UnitQuaternion::from_scaled_axis(turn + noise_r) * now.rotation,
+        );
+        let width = 2.0
+            * if self.stage == Stage::PreGrasp {
+                p.pre_grasp_tolerance_m
+            } else {
+                p.grasp_tolerance_m
+            };
+        let duration = fitts_duration_secs(
+            p.fitts_a_secs,
+            p.fitts_b_secs_per_bit,
+            amplitude + p.rotation_radius_m * angle,
+            width,
+        );
+        self.movement = Submovement::new(now, goal, time_secs, duration);
+    }
+
+    fn choose_new_target(&self, hand: &Vector3<f64>, force: &Vector3<f64>) -> Option<usize> {
+        let f = force.norm();
+        if f < 1e-12 {
+            return None;
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (k, t) in self.targets.iter().enumerate() {
+            if k == self.current || self.rejected[k] {
+                continue;
+            }
+            let d = t.world_from_grasp.translation.vector - hand;
+            let n = d.norm();
+            if n < 1e-9 {
+                continue;
+            }
+            let cos = d.dot(force) / (n * f);
+            if cos >= self.params.retarget_min_cosine && best.is_none_or(|(_, b)| cos > b) {
+                best = Some((k, cos));
+            }
+        }
+        best.map(|(k, _)| k)
+    }
+
+    /// One tick: read the percept (delayed internally), decide, and return the reference.
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        now: Percept,
+        dt_secs: f64,
+        rng: &mut R,
+    ) -> (PoseReference, Decision) {
+        let t = now.time_secs;
+        let seen = self.remember(now);
+        let p = self.params;
+        let mut decision = Decision::Continue;
+        if self.targets.is_empty() {
+            return (self.movement.at(t), decision);
+        }
+        if self.stage == Stage::Start {
+            if t + 1e-12 >= p.reaction_delay_secs {
+                let far = (self.targets[self.current]
+                    .world_from_grasp
+                    .translation
+                    .vector
+                    - seen.world_from_hand.translation.vector)
+                    .norm();
+                self.stage = if far > 2.0 * p.pre_grasp_offset_m {
+                    Stage::PreGrasp
+                } else {
+                    Stage::Grasp
+                };
+                self.plan(t, &seen.world_from_hand, rng);
+            }
+            return (self.movement.at(t), decision);
+        }
+        // Re-targeting on a persistent push.
+        let hand = seen.world_from_hand.translation.vector;
+        let to_target = self.targets[self.current]
+            .world_from_grasp
+            .translation
+            .vector
+            - hand;
+        let dist = to_target.norm();
+        let force = seen.cue_force_n;
+        let (along, sideways) = if dist > 1e-6 {
+            let u = to_target / dist;
+            let a = force.dot(&u);
+            (a, (force - u * a).norm())
+        } else {
+            (0.0, 0.0)
+        };
+        let pushing = along < -p.retarget_force_n || sideways > p.retarget_force_n;
+        if pushing && t >= self.refractory_until_secs {
+            self.push_secs += dt_secs;
+        } else {
+            self.push_secs = 0.0;
+        }
+        if self.push_secs >= p.retarget_dwell_secs && self.retargets < p.max_retargets {
+            self.push_secs = 0.0;
+            self.refractory_until_secs = t + p.retarget_dwell_secs;
+            if let Some(k) = self.choose_new_target(&hand, &force) {
+                let reason = if along < -p.retarget_force_n {
+                    self.rejected[self.current] = true;
+                    RetargetReason::Repelled
+                } else {
+                    RetargetReason::PulledElsewhere
+                };
+                let from = self.targets[self.current].index;
+                self.current = k;
+                self.retargets += 1;
+                let far = (self.targets[k].world_from_grasp.translation.vector - hand).norm();
+                self.stage = if far > 2.0 * p.pre_grasp_offset_m {
+                    Stage::PreGrasp
+                } else {
+                    Stage::Grasp
+                };
+                self.plan(t, &seen.world_from_hand, rng);
+                decision = Decision::Retarget {
+                    from,
+                    to: self.targets[k].index,
+                    reason,
+                };
+                return (self.movement.at(t), decision);
+            }
+        }
+        // The end of the current submovement, seen through the delay.
+        if t >= self.movement.end_secs() + p.reaction_delay_secs {
+            let aim = self.aim(self.stage, &seen.world_from_hand);
+            let err_m = (aim.translation.vector - hand).norm();
+            let err_rad = aim.rotation.angle_to(&seen.world_from_hand.rotation);
+            match self.stage {
+                Stage::PreGrasp if err_m < p.pre_grasp_tolerance_m => {
+                    self.stage = Stage::Grasp;
+                    self.plan(t, &seen.world_from_hand, rng);
+                }
+                Stage::Grasp if err_m < p.grasp_tolerance_m && err_rad < p.grasp_tolerance_rad => {
+                    let v = seen.hand_twist.fixed_rows::<3>(0).norm();
+                    let w = seen.hand_twist.fixed_rows::<3>(3).norm();
+                    if v < p.still_speed_m_per_s && w < p.still_angular_speed_rad_per_s {
+                        decision = Decision::Grasp {
+                            index: self.targets[self.current].index,
+                        };
+                    }
+                }
+                _ => self.plan(t, &seen.world_from_hand, rng),
+            }
+        }
+        (self.movement.at(t), decision)
+    }
+
+    /// Advance the motor noise (Ornstein–Uhlenbeck, exact discretisation) and return it.
+    pub fn motor_noise<R: Rng + ?Sized>(&mut self, dt_secs: f64, rng: &mut R) -> Vector6 {
+        let p = &self.params;
+        let decay = (-dt_secs / p.noise_time_constant_secs.max(1e-9)).exp();
+        let gain = (1.0 - decay * decay).sqrt();
+        for i in 0..6 {
+            let sigma = if i < 3 {
+                p.force_noise_n
+            } else {
+                p.torque_noise_nm
+            };
+            self.noise[i] = self.noise[i] * decay + sigma * gain * standard_normal(rng);
+        }
+        self.noise
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn target_at(x: f64, y: f64, z: f64) -> OperatorTarget {
+        OperatorTarget {
+            index: 7,
+            world_from_grasp: Isometry3::from_parts(
+                Translation3::new(x, y, z),
+                UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+            ),
+        }
+    }
+
+    /// An ideal device: the hand pose follows the reference exactly (no cue).
+    fn run_ideal(op: &mut Operator, seconds: f64, rng: &mut ChaCha8Rng) -> Option<(f64, usize)> {
+        let dt = 1e-3;
+        for k in 0..(seconds / dt) as usize {
+            let t = k as f64 * dt;
+            let r = op.reference(t);
+            let percept = Percept {
+                time_secs: t,
+                world_from_hand: r.world_from_ref,
+                hand_twist: r.velocity,
+                cue_force_n: Vector3::zeros(),
+            };
+            let (_, d) = op.step(percept, dt, rng);
+            if let Decision::Grasp { index } = d {
+                return Some((t, index));
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn reaches_and_grasps_the_target_on_an_ideal_device() {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut op = Operator::new(
+            OperatorParams::default(),
+            vec![target_at(0.55, -0.2, 0.05)],
+            0,
+            start,
+            1e-3,
+        );
+        let (t, index) = run_ideal(&mut op, 10.0, &mut rng).expect("grasps");
+        assert_eq!(index, 7);
+        // Two Fitts movements of about 0.5 m and 6 cm, plus the delays.
+        assert!(t > 1.0 && t < 6.0, "time to grasp {t}");
+    }
+
+    #[test]
+    fn same_seed_same_behaviour_other_seed_other_timing() {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let run = |seed| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut op = Operator::new(
+                OperatorParams::default(),
+                vec![target_at(0.55, -0.2, 0.05)],
+                0,
+                start,
+                1e-3,
+            );
+            run_ideal(&mut op, 10.0, &mut rng).unwrap().0
+        };
+        assert_eq!(run(1), run(1));
+        let times: Vec<f64> = (1..6).map(run).collect();
+        assert!(
+            times.iter().any(|t| (t - times[0]).abs() > 1e-3),
+            "{times:?}"
+        );
+    }
+
+    #[test]
+    fn a_persistent_sideways_cue_retargets_toward_it() {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.3),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let mut a = target_at(0.6, 0.0, 0.05);
+        a.index = 1;
+        let mut b = target_at(0.6, 0.3, 0.05);
+        b.index = 2;
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let params = OperatorParams::default();
+        let mut op = Operator::new(params, vec![a, b], 0, start, 1e-3);
+        let mut retarget = None;
+        for k in 0..2000 {
+            let t = k as f64 * 1e-3;
+            let percept = Percept {
+                time_secs: t,
+                world_from_hand: start,
+                hand_twist: Vector6::zeros(),
+                cue_force_n: Vector3::new(0.0, 3.0, 0.0),
+            };
+            if let (_, Decision::Retarget { from, to, reason }) = op.step(percept, 1e-3, &mut rng) {
+                retarget = Some((t, from, to, reason));
+                break;
+            }
+        }
+        let (t, from, to, reason) = retarget.expect("retargets");
+        assert_eq!((from, to, reason), (1, 2, RetargetReason::PulledElsewhere));
+        // Not before the reaction delay plus the dwell.
+        assert!(
+            t >= params.reaction_delay_secs + params.retarget_dwell_secs - 1e-9,
+            "{t}"
+        );
+        assert_eq!(op.target_index(), Some(2));
+    }
+
+    #[test]
+    fn motor_noise_has_the_stationary_deviation() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut op = Operator::new(
+            OperatorParams::default(),
+            vec![target_at(0.5, 0.0, 0.1)],
+            0,
+            Isometry3::identity(),
+            1e-3,
+        );
+        let n = 200_000;
+        let mut sum2 = 0.0;
+        for _ in 0..n {
+            sum2 += op.motor_noise(1e-3, &mut rng)[0].powi(2);
+        }
+        let sd = (sum2 / n as f64).sqrt();
+        let want = OperatorParams::default().force_noise_n;
+        assert!((sd - want).abs() < 0.1 * want, "{sd} vs {want}");
+    }
+
+    #[test]
+    fn hand_wrench_is_a_spring_damper_with_feed_forward() {
+        let p = OperatorParams::default();
+        let mut r = PoseReference::at_rest(Isometry3::translation(0.01, 0.0, 0.0));
+        r.acceleration[1] = 2.0;
+        let w = hand_wrench(
+            &p,
+            &r,
+            &Isometry3::identity(),
+            &Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0),
+        );
+        assert!((w[0] - 0.01 * p.hand_stiffness_n_per_m).abs() < 1e-12);
+        assert!((w[1] - 2.0 * p.hand_mass_kg).abs() < 1e-12);
+        assert!((w[2] + 0.1 * p.hand_damping_n_s_per_m).abs() < 1e-12);
+    }
+}
