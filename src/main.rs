@@ -110,6 +110,24 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Record one trial of the simulated teleop loop (operator, master, slave, cues) to MCAP.
+    Record {
+        /// Scenario file (TOML).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Cue policy: P1 (no cues) or P7 (HG-2).
+        #[arg(long)]
+        policy: String,
+        /// RNG seed (default: the scenario's `seed`): camera noise and the operator.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The log (default: <scenario>-<policy>-<seed>.mcap in the current directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print JSON (stable field names, see README).
+        #[arg(long)]
+        json: bool,
+    },
     /// The main job: plan, log, verify and tabulate every shipped scenario (see README).
     Demo {
         /// Output directory.
@@ -286,6 +304,73 @@ fn grasps(
     Ok(())
 }
 
+/// The process was interrupted (Ctrl-C) after finishing its files (exit code 130).
+#[derive(Debug)]
+pub(crate) struct Interrupted(pub(crate) String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// The flag Ctrl-C sets; long commands poll it and finish their files.
+fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
+    static FLAG: std::sync::OnceLock<&'static std::sync::atomic::AtomicBool> =
+        std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag: &'static std::sync::atomic::AtomicBool =
+            Box::leak(Box::new(std::sync::atomic::AtomicBool::new(false)));
+        // If a handler cannot be installed (another one exists), Ctrl-C keeps its default.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+        flag
+    })
+}
+
+fn record(
+    scenario_path: &Path,
+    policy: &str,
+    seed: Option<u64>,
+    out: Option<PathBuf>,
+    json: bool,
+) -> Result<()> {
+    let id: graspcue_model::teleop::cue::PolicyId =
+        policy
+            .parse()
+            .map_err(|e: graspcue_model::teleop::cue::UnknownPolicy| {
+                UsageError(format!("--policy: {e}"))
+            })?;
+    let scenario = Scenario::load(scenario_path)?;
+    let policy = scenario.trial.policy(id).ok_or_else(|| {
+        UsageError(format!(
+            "--policy: {id} is not available yet (record runs P1 and P7)"
+        ))
+    })?;
+    let seed = seed.unwrap_or(scenario.seed);
+    let out = out
+        .unwrap_or_else(|| PathBuf::from(format!("{}-{}-{}.mcap", scenario.file.name, id, seed)));
+    let stop = interrupt_flag();
+    let (result, _summary) =
+        graspcue_record::trial::record_trial(&scenario, scenario_path, policy, seed, &out, stop)?;
+    let report = result.report(&scenario, &policy, seed, &out);
+    if json {
+        println!("{}", report.to_json());
+    } else {
+        print!("{}", report.to_text());
+    }
+    if matches!(result.outcome, graspcue_record::trial::Outcome::Interrupted) {
+        return Err(Interrupted(format!(
+            "interrupted at {:.3} s sim time; {} is finished and valid",
+            result.sim_secs,
+            out.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Robot { q, qd, qdd, json } => {
@@ -401,6 +486,13 @@ fn run(cli: Cli) -> Result<()> {
                 Err(ChecksFailed(format!("verification failed: {}", failed.join(", "))).into())
             }
         }
+        Command::Record {
+            scenario,
+            policy,
+            seed,
+            out,
+            json,
+        } => record(&scenario, &policy, seed, out, json),
         Command::Demo { out, scenarios } => demo::run(&out, &scenarios),
     }
 }
@@ -421,6 +513,8 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             } else if e.downcast_ref::<ChecksFailed>().is_some() {
                 ExitCode::from(3)
+            } else if e.downcast_ref::<Interrupted>().is_some() {
+                ExitCode::from(130)
             } else {
                 ExitCode::from(1)
             }

@@ -1,12 +1,17 @@
 //! The scene physics of seed 000 §II.A on the shipped scenarios: the cost and its gradient
-//! checked against finite differences, and each task statement proved twice, by the collision
-//! cost and by the ground-truth contact check.
+//! checked against finite differences, each task statement proved twice, by the collision
+//! cost and by the ground-truth contact check, and the best-start evaluation (several initial
+//! configurations) recomputed on Task II's pool.
 
-use graspcue_log::scenario::{NamedGrasp, Scenario};
+use graspcue_log::scenario::{NamedGrasp, Scenario, Task};
 use graspcue_model::cost::{path_cost, perturb_grasp, seed_distance, CostParams};
-use graspcue_model::evaluate::GraspEvaluation;
-use graspcue_model::panda::{Data, IkOptions, IkStatus, Model};
-use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathIssue, PathOptions};
+use graspcue_model::evaluate::{
+    evaluate_grasp, initial_configurations, GraspEvaluation, StartOptions, TaskMotion,
+};
+use graspcue_model::panda::{fk, ik, Data, FrameId, IkOptions, IkStatus, Model};
+use graspcue_model::post_grasp::{
+    continue_path, post_grasp_path, PathIssue, PathOptions, PostGraspPath,
+};
 use graspcue_model::scene::trajectory::{min_jerk, Trajectory, Waypoint};
 use graspcue_model::scene::Polytope;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
@@ -25,6 +30,36 @@ fn evaluate(s: &Scenario, com_from_grasp: &Isometry3<f64>, opening_m: f64) -> Gr
     s.evaluate_grasp(&model, &mut data, com_from_grasp, opening_m)
         .expect("scenario has a task")
         .unwrap()
+}
+
+/// The single-start evaluation: the post-grasp IK warm-started from the start configuration.
+fn evaluate_from_start(
+    s: &Scenario,
+    com_from_grasp: &Isometry3<f64>,
+    opening_m: f64,
+) -> GraspEvaluation {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let task = s.task.as_ref().expect("scenario has a task");
+    evaluate_grasp(
+        &model,
+        &mut data,
+        &s.scene,
+        &motion(task),
+        com_from_grasp,
+        opening_m,
+        &s.cost,
+        &s.q_start,
+    )
+    .unwrap()
+}
+
+fn motion(task: &Task) -> TaskMotion<'_> {
+    TaskMotion {
+        object: task.object,
+        trajectory: &task.trajectory,
+        dt_secs: task.dt_secs,
+    }
 }
 
 fn named<'a>(s: &'a Scenario, name: &str) -> &'a NamedGrasp {
@@ -279,18 +314,31 @@ fn continued_cost(s: &Scenario, nominal: &GraspEvaluation, com_from_grasp: &Isom
     .total
 }
 
-fn check_gradient(file: &str, grasp: &Isometry3<f64>, opening_m: f64) {
-    let s = scenario(file);
-    let nominal = evaluate(&s, grasp, opening_m);
+/// The analytic gradient of `nominal` (a path of `grasp` on `s`) against central differences of
+/// its local continuation. `J⁺` is that continuation's derivative only off the joint limits
+/// (at a limit the continuation is clamped), so the path must keep clear of them.
+fn check_gradient(file: &str, s: &Scenario, nominal: &GraspEvaluation, grasp: &Isometry3<f64>) {
     assert!(nominal.path.reachable());
+    let model = Model::panda_with_hand();
+    let margin_rad = nominal
+        .path
+        .q
+        .iter()
+        .flat_map(|q| (0..7).map(move |i| (i, q[i])))
+        .map(|(i, x)| (x - model.q_min_rad[i]).min(model.q_max_rad[i] - x))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        margin_rad > 1e-3,
+        "{file}: a joint is {margin_rad} rad from its limit"
+    );
     let analytic = nominal.cost.gradient_object;
     let h = 1e-5;
     let mut fd = Vector6::zeros();
     for i in 0..6 {
         let mut e = Vector6::zeros();
         e[i] = h;
-        let plus = continued_cost(&s, &nominal, &perturb_grasp(grasp, &e));
-        let minus = continued_cost(&s, &nominal, &perturb_grasp(grasp, &-e));
+        let plus = continued_cost(s, nominal, &perturb_grasp(grasp, &e));
+        let minus = continued_cost(s, nominal, &perturb_grasp(grasp, &-e));
         fd[i] = (plus - minus) / (2.0 * h);
     }
     let err = (analytic - fd).norm() / analytic.norm();
@@ -317,26 +365,22 @@ fn gradient_matches_finite_differences_on_task_grasps() {
     let t1 = scenario("task1.toml");
     let t2 = scenario("task2.toml");
     let cases = [
-        ("task1.toml", named(&t1, "intuitive").com_from_grasp, 0.04),
+        (&t1, named(&t1, "intuitive").com_from_grasp, 0.04),
         (
-            "task1.toml",
+            &t1,
             shifted(named(&t1, "intuitive"), Vector3::new(0.0, 0.03, 0.005)),
             0.04,
         ),
-        (
-            "task2.toml",
-            named(&t2, "vertical_bar").com_from_grasp,
-            0.03,
-        ),
-        (
-            "task2.toml",
-            named(&t2, "horizontal_bar").com_from_grasp,
-            0.03,
-        ),
+        (&t2, named(&t2, "vertical_bar").com_from_grasp, 0.03),
     ];
-    for (file, g, opening) in cases {
-        check_gradient(file, &g, opening);
+    for (s, g, opening) in cases {
+        let file = format!("{}.toml", s.file.name);
+        check_gradient(&file, s, &evaluate(s, &g, opening), &g);
     }
+    // The best-start path of the horizontal-bar grasp rides joint 7's limit; its path from the
+    // start configuration alone keeps clear of the limits.
+    let g = named(&t2, "horizontal_bar").com_from_grasp;
+    check_gradient("task2.toml", &t2, &evaluate_from_start(&t2, &g, 0.03), &g);
 }
 
 #[test]
@@ -369,15 +413,28 @@ fn task1_intuitive_grasps_are_collision_free_but_close() {
         assert!(e.cost.nearest_seed_distance_m[0] > 0.0, "{name}");
         assert!(e.path.reachable());
     }
-    // Close: the same grasp slid 6 cm toward the wall's end of the bar makes the wrist hit it,
-    // and its cost is higher than every intuitive grasp's.
+    // Close: the same grasp slid 8 cm, to the wall's end of the bar, makes the wrist hit it on
+    // the best path (the 6 cm slide collides from the start configuration alone, but the best
+    // path clears the wall by 1 cm), and its cost is higher than every intuitive grasp's.
     let intuitive = named(&s, "intuitive");
+    let slid_6cm = shifted(intuitive, Vector3::new(0.0, 0.06, 0.0));
+    assert!(evaluate_from_start(&s, &slid_6cm, intuitive.opening_m)
+        .contact
+        .collides());
+    assert!(!evaluate(&s, &slid_6cm, intuitive.opening_m)
+        .contact
+        .collides());
     let worse = evaluate(
         &s,
-        &shifted(intuitive, Vector3::new(0.0, 0.06, 0.0)),
+        &shifted(intuitive, Vector3::new(0.0, 0.08, 0.0)),
         intuitive.opening_m,
     );
-    assert!(worse.contact.collides());
+    let contact = worse
+        .contact
+        .first
+        .as_ref()
+        .expect("the wrist hits the wall");
+    assert!(contact.link.starts_with("panda_link6"), "{contact:?}");
     let worst_free = free_names
         .iter()
         .map(|n| {
@@ -572,4 +629,173 @@ fn task2_locomo_finds_candidates_on_both_bars() {
         "vertical {vertical}, horizontal {horizontal} of {}",
         cands.len()
     );
+}
+
+/// Task II's teleop pool (seed 1): every candidate on the h with its grasp and opening.
+fn task2_pool(s: &Scenario) -> Vec<(Isometry3<f64>, f64)> {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
+    let plan = graspcue_record::grasps::plan_grasps(s, &mut rng).unwrap();
+    let task = s.task.as_ref().unwrap();
+    let pool: Vec<_> = plan
+        .candidates
+        .iter()
+        .filter(|c| c.object == Some(task.object))
+        .map(|c| (c.object_from_grasp.unwrap(), c.opening_m))
+        .collect();
+    assert!(pool.len() >= 32, "{} candidates", pool.len());
+    pool
+}
+
+#[test]
+fn task2_pool_has_fewer_unreachable_candidates_over_several_starts() {
+    let s = scenario("task2.toml");
+    let pool = task2_pool(&s);
+    let (mut single_unreachable, mut best_unreachable) = (0, 0);
+    for (g, opening_m) in &pool {
+        let single = evaluate_from_start(&s, g, *opening_m);
+        let best = evaluate(&s, g, *opening_m);
+        single_unreachable += usize::from(!single.path.reachable());
+        best_unreachable += usize::from(!best.path.reachable());
+        if single.path.reachable() {
+            // The start configuration's path is one of the candidates: never lost, never beaten
+            // by a higher H.
+            assert!(best.path.reachable());
+            assert!(best.cost.total <= single.cost.total);
+        } else if !best.path.reachable() {
+            // No reachable path at all: the start configuration's path, as before.
+            assert_eq!(best.path, single.path);
+            assert_eq!(best.cost, single.cost);
+        }
+    }
+    println!(
+        "task2 pool: {single_unreachable} of {} unreachable from the start configuration, \
+         {best_unreachable} over several starts",
+        pool.len()
+    );
+    assert!(
+        best_unreachable < single_unreachable,
+        "{best_unreachable} vs {single_unreachable}"
+    );
+}
+
+#[test]
+fn the_best_start_path_is_the_lowest_h_reachable_one() {
+    let s = scenario("task2.toml");
+    let task = s.task.as_ref().unwrap();
+    let samples = task.trajectory.sample(task.dt_secs).unwrap();
+    let obstacles: Vec<Polytope> = s
+        .scene
+        .obstacles
+        .iter()
+        .map(|o| o.polytope.clone())
+        .collect();
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let starts = StartOptions::default();
+    let mut grasps = task2_pool(&s);
+    for name in ["horizontal_bar", "vertical_bar"] {
+        let g = named(&s, name);
+        grasps.push((g.com_from_grasp, g.opening_m));
+    }
+    let mut chose_another_start = 0;
+    for (g, opening_m) in &grasps {
+        let e = evaluate(&s, g, *opening_m);
+        let target = samples[0].world_from_com * g;
+        let q0s = initial_configurations(
+            &model,
+            &mut data,
+            &target,
+            &s.q_start,
+            &IkOptions::default(),
+            &starts,
+        );
+        assert_eq!(e.starts_tried, q0s.len());
+        assert!(q0s.len() <= starts.max_starts);
+        // The starts: exact solutions of the grasp pose within the limits, pairwise distinct;
+        // the first is the warm-started IK's when it converges.
+        let warm = ik(
+            &model,
+            &mut data,
+            &target,
+            &s.q_start,
+            &IkOptions::default(),
+        );
+        if warm.converged() {
+            assert_eq!(q0s[0], warm.q);
+        }
+        for (i, q) in q0s.iter().enumerate() {
+            fk(&model, &mut data, q);
+            let got = data.world_from(FrameId::Tcp).to_isometry();
+            assert!((got.translation.vector - target.translation.vector).norm() < 1e-6);
+            assert!(got.rotation.angle_to(&target.rotation) < 1e-5);
+            assert!(model.within_limits(q, 0.0));
+            for other in &q0s[..i] {
+                assert!((q - other).amax() > starts.min_separation_rad);
+            }
+        }
+        // Every start's path and H, recomputed; the expected choice is the first lowest H
+        // among the reachable ones, else the start configuration's path.
+        let mut expected: Option<(usize, PostGraspPath, f64)> = None;
+        for (k, q0) in q0s.iter().enumerate() {
+            let path = post_grasp_path(&model, &mut data, &samples, g, q0, &PathOptions::default());
+            assert_eq!(path.q[0], *q0);
+            let h = path_cost(
+                &model, &mut data, &obstacles, &samples, &path.q, &s.cost, false,
+            )
+            .total;
+            if path.reachable() && expected.as_ref().is_none_or(|(_, _, best)| h < *best) {
+                expected = Some((k, path, h));
+            }
+        }
+        match expected {
+            Some((k, path, h)) => {
+                assert!(e.path.reachable());
+                assert_eq!(e.path, path);
+                assert_eq!(e.cost.total, h);
+                assert_eq!(e.q_grasp, q0s[k]);
+                chose_another_start += usize::from(k > 0);
+            }
+            None => {
+                let path = post_grasp_path(
+                    &model,
+                    &mut data,
+                    &samples,
+                    g,
+                    &s.q_start,
+                    &PathOptions::default(),
+                );
+                assert!(!e.path.reachable());
+                assert_eq!(e.path, path);
+            }
+        }
+        assert_eq!(e.q_grasp, e.path.q[0]);
+    }
+    println!(
+        "{chose_another_start} of {} grasps take their path from a start other than the first",
+        grasps.len()
+    );
+    assert!(chose_another_start > 0);
+}
+
+#[test]
+fn the_best_start_evaluation_is_deterministic() {
+    let s = scenario("task2.toml");
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let pool = task2_pool(&s);
+    for (g, opening_m) in pool.iter().take(16) {
+        let a = s
+            .evaluate_grasp(&model, &mut data, g, *opening_m)
+            .unwrap()
+            .unwrap();
+        // The same Data reused, then a fresh one: no hidden state.
+        let b = s
+            .evaluate_grasp(&model, &mut data, g, *opening_m)
+            .unwrap()
+            .unwrap();
+        let c = evaluate(&s, g, *opening_m);
+        assert_eq!(a, b);
+        assert_eq!(a, c);
+    }
 }

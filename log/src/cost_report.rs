@@ -10,6 +10,8 @@
 //! - `nearest`: per obstacle `{obstacle, seed_distance_m, distance_m}`: the smallest `d_i` of
 //!   eq. (1) over body points and samples, and the smallest Euclidean distance between the
 //!   robot, hand or object volumes and the obstacle;
+//! - `q_grasp_rad`: the arm configuration the path starts from (7, rad); `starts_tried`: how
+//!   many distinct initial configurations were compared for it;
 //! - `reachable`: every sample solved without a branch jump; `path_issues`: what went wrong;
 //! - `collision`: `null`, or the first contact `{time_secs, link, obstacle, depth}` (depth m);
 //! - `samples`, `dt_secs`, `h_per_sample`.
@@ -82,6 +84,8 @@ pub fn cost_json(
         "gradient_object": eval.cost.gradient_object.as_slice(),
         "gradient_base": eval.cost.gradient_base.as_slice(),
         "nearest": nearest,
+        "q_grasp_rad": eval.q_grasp.as_slice(),
+        "starts_tried": eval.starts_tried,
         "reachable": eval.path.reachable(),
         "path_issues": eval.path.issues.iter().map(issue_json).collect::<Vec<_>>(),
         "collision": collision,
@@ -139,6 +143,12 @@ pub fn cost_text(v: &Value) -> String {
             f(&n["distance_m"])
         );
     }
+    let _ = writeln!(
+        s,
+        "q_grasp         {}   (best of {} starts)",
+        vec(&v["q_grasp_rad"]),
+        v["starts_tried"]
+    );
     let _ = writeln!(s, "reachable       {}", v["reachable"]);
     for i in v["path_issues"].as_array().into_iter().flatten() {
         let _ = writeln!(s, "  issue {i}");

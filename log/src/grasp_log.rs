@@ -53,6 +53,13 @@ impl GraspLogInput {
     /// Writes the log to `path` with `options`.
     pub fn write(&self, path: impl AsRef<Path>, options: &WriterOptions) -> Result<WriteSummary> {
         let mut w = LogWriter::create(path, options)?;
+        self.write_into(&mut w)?;
+        w.finish()
+    }
+
+    /// Writes everything into an open writer, each latched message in its own chunk (a trial
+    /// log starts with this header and goes on).
+    pub fn write_into(&self, w: &mut LogWriter) -> Result<()> {
         let t = self.stamp_nanos;
         w.write_run_metadata(&self.run)?;
         if let Some(s) = &self.scenario {
@@ -86,7 +93,7 @@ impl GraspLogInput {
         w.write(&topics::GRASP_CANDIDATES, t, &self.candidates)?;
         w.flush()?;
         w.write(&topics::GRASP_RANKING, t, &self.ranking)?;
-        w.finish()
+        w.flush()
     }
 }
 

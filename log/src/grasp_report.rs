@@ -264,7 +264,7 @@ fn vector_msg(v: &Vector3<f64>) -> Vector3Msg {
     }
 }
 
-fn transform_stamped(
+pub fn transform_stamped(
     stamp_nanos: u64,
     parent: &str,
     child: &str,

@@ -2,6 +2,8 @@
 //!
 //! - [`urdf`]: the URDF of the Panda + Franka Hand, generated from `graspcue_model::panda::Model`.
 //! - [`robot_state`]: the `graspcue robot` report (stable JSON and text).
+//! - [`scenario`], [`trial_config`]: the scenario TOML and its trial sections, validated and
+//!   turned into `model` values once.
 //!
 //! MCAP / ROS 2 layer (profile `ros2`, schemas `ros2msg`, messages `cdr`; sim time is the only
 //! clock):
@@ -18,6 +20,7 @@
 //!   [`mcap_read::DamageReport`]; [`mcap_read::recover`] rewrites a damaged file.
 //! - [`dump`]: canonical one-line-per-message text dump.
 //! - [`grasp_log`]: writes a complete grasp-candidate log in one call.
+//! - [`trial_log`]: the trial log (the grasp log's header, then the teleop loop tick by tick).
 //! - [`error`]: [`LogError`] and [`Result`].
 //!
 //! Topics:
@@ -53,6 +56,9 @@ pub mod robot_state;
 pub mod scenario;
 pub mod schema;
 pub mod topics;
+pub mod trial_config;
+pub mod trial_log;
+pub mod trial_report;
 pub mod urdf;
 
 pub use error::{LogError, Result};

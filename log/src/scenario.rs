@@ -86,9 +86,13 @@
 //! opening_m = 0.04                    # finger opening when closed on the object
 //! ```
 
+use crate::trial_config::{
+    trial_setup, LogSection, MasterSection, OperatorSection, PolicySection, TrialSection,
+    TrialSections, TrialSetup,
+};
 use graspcue_model::camera::{look_at, DepthCamera, Intrinsics};
 use graspcue_model::cost::CostParams;
-use graspcue_model::evaluate::{evaluate_grasp, GraspEvaluation, TaskMotion};
+use graspcue_model::evaluate::{evaluate_grasp_best_start, GraspEvaluation, TaskMotion};
 use graspcue_model::locomo::{ContactMoment, DistanceKind, LocomoParams};
 use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
@@ -143,6 +147,12 @@ pub struct ScenarioFile {
     /// Seed of the run's one RNG (camera noise, operator); default 1.
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// The trial sections (see [`crate::trial_config`]).
+    pub trial: Option<TrialSection>,
+    pub master: Option<MasterSection>,
+    pub operator: Option<OperatorSection>,
+    pub policy: Option<PolicySection>,
+    pub log: Option<LogSection>,
 }
 
 fn default_locomo_section() -> LocomoSection {
@@ -420,6 +430,8 @@ pub struct Scenario {
     /// The distance of seed 001 eq. (13).
     pub rerank_distance: DistanceKind,
     pub seed: u64,
+    /// The trial's parameters: loop, master, operator, policies, log rates.
+    pub trial: TrialSetup,
 }
 
 /// `R = Rz(y) Ry(p) Rx(r)`.
@@ -430,12 +442,16 @@ pub fn pose_from_rpy(position_m: &[f64; 3], rpy_rad: &[f64; 3]) -> Isometry3<f64
     )
 }
 
-struct Validator<'a> {
+pub(crate) struct Validator<'a> {
     path: &'a Path,
 }
 
 impl Validator<'_> {
-    fn err(&self, field: impl Into<String>, problem: impl Into<String>) -> ScenarioError {
+    pub(crate) fn err(
+        &self,
+        field: impl Into<String>,
+        problem: impl Into<String>,
+    ) -> ScenarioError {
         ScenarioError::Invalid {
             path: self.path.to_path_buf(),
             field: field.into(),
@@ -457,6 +473,44 @@ impl Validator<'_> {
         } else {
             Err(self.err(field, "must be finite and positive"))
         }
+    }
+
+    fn within(&self, field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
+        if x.is_finite() && x >= lo && x <= hi {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be between {lo} and {hi}")))
+        }
+    }
+
+    pub(crate) fn positive_one(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.positive(field, &[x])
+    }
+
+    pub(crate) fn non_negative_one(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, "must be finite and non-negative"))
+        }
+    }
+
+    /// A control period: 10 µs to 10 ms.
+    pub(crate) fn positive_step(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, 1e-5, 1e-2)
+    }
+
+    pub(crate) fn opening(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, 0.0, graspcue_model::panda::MAX_OPENING_M)
+    }
+
+    /// A reaction delay: 0 to 1 s.
+    pub(crate) fn delay(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, 0.0, 1.0)
+    }
+
+    pub(crate) fn cosine(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, -1.0, 1.0)
     }
 }
 
@@ -774,7 +828,19 @@ impl Scenario {
         }
         let (cameras, merge_voxel_m) = cameras(&v, file.camera.as_ref(), &scene)?;
         let locomo = locomo_params(&v, &file.locomo)?;
+        let trial = trial_setup(
+            &v,
+            &TrialSections {
+                trial: file.trial.as_ref(),
+                master: file.master.as_ref(),
+                operator: file.operator.as_ref(),
+                policy: file.policy.as_ref(),
+                log: file.log.as_ref(),
+            },
+            &grasps,
+        )?;
         Ok(Scenario {
+            trial,
             cameras,
             merge_voxel_m,
             locomo,
@@ -794,9 +860,13 @@ impl Scenario {
         })
     }
 
-    /// "What would this grasp cost me later?": the post-grasp path, cost, gradient and ground
-    /// truth of `^c x_g` on the task's carried object, from the start configuration. `None`
-    /// when the scenario has no `[task]`.
+    /// "What would this grasp cost me later?": the post-grasp path (seed 000 §II), cost,
+    /// gradient and ground truth of `^c x_g` on the task's carried object. The seed is silent
+    /// on the arm configuration at the grasp; graspcue's reading is the best clean path over
+    /// several initial configurations, chosen deterministically ([`evaluate_grasp_best_start`]
+    /// from the start configuration with the default
+    /// [`StartOptions`](graspcue_model::evaluate::StartOptions)). `None` when the scenario has
+    /// no `[task]`.
     pub fn evaluate_grasp(
         &self,
         model: &Model,
@@ -810,7 +880,7 @@ impl Scenario {
             trajectory: &task.trajectory,
             dt_secs: task.dt_secs,
         };
-        Some(evaluate_grasp(
+        Some(evaluate_grasp_best_start(
             model,
             data,
             &self.scene,
@@ -819,6 +889,7 @@ impl Scenario {
             opening_m,
             &self.cost,
             &self.q_start,
+            &graspcue_model::evaluate::StartOptions::default(),
         ))
     }
 

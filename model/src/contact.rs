@@ -111,53 +111,67 @@ fn volumes(model: &Model, object: Option<&Object>, opening_m: f64) -> Vec<Volume
     v
 }
 
-/// Check a solved post-grasp path. `world_from_com[k]` is the carried object's pose at
-/// `path_q[k]` (pass an empty object to check the arm alone).
-#[allow(clippy::too_many_arguments)]
-pub fn check_path(
-    model: &Model,
-    data: &mut Data,
-    scene: &Scene,
-    object: Option<&Object>,
-    times_secs: &[f64],
-    path_q: &[JointVector],
-    world_from_com: &[Isometry3<f64>],
-    opening_m: f64,
-) -> ContactReport {
-    let vols = volumes(model, object, opening_m);
-    let obstacles: Vec<(String, Option<ConvexPolyhedron>)> = scene
-        .obstacles
-        .iter()
-        .map(|o| (o.name.clone(), o.polytope.parry_shape()))
-        .collect();
-    let mut report = ContactReport {
-        first: None,
-        deepest: None,
-        samples_in_contact: 0,
-        nearest_m: vec![f64::INFINITY; scene.obstacles.len()],
-    };
-    for (k, q) in path_q.iter().enumerate() {
+/// The volumes and obstacle shapes of one ground-truth check, built once and reused for every
+/// configuration (the trial loop checks the executed motion as it runs).
+pub struct ContactChecker {
+    vols: Vec<Volume>,
+    obstacles: Vec<(String, Option<ConvexPolyhedron>)>,
+    table_height_m: f64,
+}
+
+impl ContactChecker {
+    /// The arm, the hand at `opening_m` and the carried `object` (if any) against `scene`.
+    pub fn new(model: &Model, scene: &Scene, object: Option<&Object>, opening_m: f64) -> Self {
+        ContactChecker {
+            vols: volumes(model, object, opening_m),
+            obstacles: scene
+                .obstacles
+                .iter()
+                .map(|o| (o.name.clone(), o.polytope.parry_shape()))
+                .collect(),
+            table_height_m: scene.table.height_m,
+        }
+    }
+
+    /// Check one configuration `q` with the object at `world_from_com`: the deepest contact
+    /// (tagged `sample`, `time_secs`), and each obstacle's smallest distance folded into
+    /// `nearest_m` (same order as `Scene::obstacles`).
+    pub fn check(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        world_from_com: &Isometry3<f64>,
+        sample: usize,
+        time_secs: f64,
+        nearest_m: &mut [f64],
+    ) -> Option<Contact> {
         fk(model, data, q);
         let world_from_hand = data.world_from(crate::panda::FrameId::Hand).to_isometry();
-        let world_from_link: Vec<Isometry3<f64>> = (0..=7)
-            .map(|l| data.world_from_link(l).to_isometry())
-            .collect();
-        let com = world_from_com.get(k).copied().unwrap_or_default();
-        let time = times_secs.get(k).copied().unwrap_or(0.0);
-        let mut deepest_here: Option<Contact> = None;
-        let mut note = |c: Contact| {
-            if deepest_here.as_ref().is_none_or(|d| c.depth_m > d.depth_m) {
-                deepest_here = Some(c);
+        let mut world_from_link = [Isometry3::identity(); 8];
+        for (l, w) in world_from_link.iter_mut().enumerate() {
+            *w = data.world_from_link(l).to_isometry();
+        }
+        let mut deepest: Option<Contact> = None;
+        let mut note = |vol: &Volume, obstacle: &str, depth_m: f64| {
+            if deepest.as_ref().is_none_or(|d| depth_m > d.depth_m) {
+                deepest = Some(Contact {
+                    sample,
+                    time_secs,
+                    link: vol.name.clone(),
+                    obstacle: obstacle.to_string(),
+                    depth_m,
+                });
             }
         };
-        for vol in &vols {
+        for vol in &self.vols {
             let frame = match vol.frame {
                 VolumeFrame::Link(l) => world_from_link[l.min(7)],
                 VolumeFrame::Hand => world_from_hand,
-                VolumeFrame::Object => com,
+                VolumeFrame::Object => *world_from_com,
             };
             let pose = frame * vol.local;
-            for (i, (name, poly)) in obstacles.iter().enumerate() {
+            for (i, (name, poly)) in self.obstacles.iter().enumerate() {
                 let Some(poly) = poly else { continue };
                 let dist = query::distance(
                     &pose,
@@ -166,8 +180,10 @@ pub fn check_path(
                     poly as &dyn Shape,
                 )
                 .unwrap_or(f64::INFINITY);
-                if dist < report.nearest_m[i] {
-                    report.nearest_m[i] = dist.max(0.0);
+                if let Some(n) = nearest_m.get_mut(i) {
+                    if dist < *n {
+                        *n = dist.max(0.0);
+                    }
                 }
                 if dist <= 0.0 {
                     let depth = query::contact(
@@ -181,29 +197,44 @@ pub fn check_path(
                     .flatten()
                     .map(|c| (-c.dist).max(0.0))
                     .unwrap_or(0.0);
-                    note(Contact {
-                        sample: k,
-                        time_secs: time,
-                        link: vol.name.clone(),
-                        obstacle: name.clone(),
-                        depth_m: depth,
-                    });
+                    note(vol, name, depth);
                 }
             }
             if vol.tests_table {
-                let penetration = scene.table.height_m - lowest_point_z(vol, &pose);
+                let penetration = self.table_height_m - lowest_point_z(vol, &pose);
                 if penetration >= 0.0 {
-                    note(Contact {
-                        sample: k,
-                        time_secs: time,
-                        link: vol.name.clone(),
-                        obstacle: "table".into(),
-                        depth_m: penetration,
-                    });
+                    note(vol, "table", penetration);
                 }
             }
         }
-        if let Some(c) = deepest_here {
+        deepest
+    }
+}
+
+/// Check a solved post-grasp path. `world_from_com[k]` is the carried object's pose at
+/// `path_q[k]` (pass an empty object to check the arm alone).
+#[allow(clippy::too_many_arguments)]
+pub fn check_path(
+    model: &Model,
+    data: &mut Data,
+    scene: &Scene,
+    object: Option<&Object>,
+    times_secs: &[f64],
+    path_q: &[JointVector],
+    world_from_com: &[Isometry3<f64>],
+    opening_m: f64,
+) -> ContactReport {
+    let checker = ContactChecker::new(model, scene, object, opening_m);
+    let mut report = ContactReport {
+        first: None,
+        deepest: None,
+        samples_in_contact: 0,
+        nearest_m: vec![f64::INFINITY; scene.obstacles.len()],
+    };
+    for (k, q) in path_q.iter().enumerate() {
+        let com = world_from_com.get(k).copied().unwrap_or_default();
+        let time = times_secs.get(k).copied().unwrap_or(0.0);
+        if let Some(c) = checker.check(model, data, q, &com, k, time, &mut report.nearest_m) {
             report.samples_in_contact += 1;
             if report.first.is_none() {
                 report.first = Some(c.clone());

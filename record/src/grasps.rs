@@ -88,11 +88,7 @@ pub fn plan_grasps<R: Rng + ?Sized>(
                     .evaluate_grasp(&model, &mut data, com_from_grasp, c.opening_m)
                     .expect("the task exists in this arm")
                     .map_err(|e| RecordError::Scene(e.to_string()))?;
-                Some(CandidateEvaluation {
-                    cost_h: e.cost.total,
-                    reachable: e.path.reachable(),
-                    collision: e.contact.first,
-                })
+                Some(CandidateEvaluation::from_evaluation(&e))
             }
             _ => None,
         };

@@ -12,6 +12,7 @@
 //! Invariant: sim time is the only clock; one seeded RNG is passed explicitly.
 
 pub mod grasps;
+pub mod trial;
 
 /// Errors of the recorder.
 #[derive(Debug, thiserror::Error)]
@@ -24,4 +25,6 @@ pub enum RecordError {
     Scene(String),
     #[error("log: {0}")]
     Log(String),
+    #[error(transparent)]
+    Dynamics(#[from] graspcue_model::teleop::device::DynamicsError),
 }

@@ -5,8 +5,9 @@
 //! the first mismatch:
 //! - `decode`: every message decodes with its schema;
 //! - `robot_description`: the URDF equals the one this model generates;
-//! - `robot_tf`: the link transforms on `/tf` equal forward kinematics at the scenario's start
-//!   configuration;
+//! - `robot_tf`: the link transforms on `/tf` equal forward kinematics of the joint states
+//!   logged at the same time (a trial log: slave frames, and the Panda master's under
+//!   `master/`), or of the scenario's start configuration (a grasp log);
 //! - `camera_cloud`: the cloud equals a fresh capture with the logged seed (float32 storage);
 //! - `pose_base`: every candidate's base pose equals `^r x_c · ^c x_g` of its object pose;
 //! - `cost_h`, `reachable`, `collides`: every candidate's post-grasp cost (on reachable
@@ -18,16 +19,18 @@
 use crate::ReplayError;
 use graspcue_log::grasp_report::robot_transforms;
 use graspcue_log::mcap_read::{read_file, LogContents};
-use graspcue_log::msgs::{GraspCandidate as CandidateMsg, Pose};
+use graspcue_log::msgs::{GraspCandidate as CandidateMsg, JointState, Pose};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
+use graspcue_log::trial_log::{MASTER_FRAME_PREFIX, OBJECT_FRAME_PREFIX, TARGET_FRAME};
 use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{classify, GraspClass};
 use graspcue_model::locomo::rerank_poses;
-use graspcue_model::panda::{Data, Model};
+use graspcue_model::panda::{Data, JointVector, Model};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -200,14 +203,56 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     checks.push(urdf);
 
     let mut tf = Check::new("robot_tf", 1e-12);
-    let expect = robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0);
-    for (_, m) in log.typed(&topics::TF) {
+    // A trial log carries joint states: every /tf is checked against the FK of the joint
+    // states at the same time (slave frames by their URDF names, the Panda master's under
+    // `master/`). A grasp log has none: its /tf is the start configuration.
+    let slave_states: BTreeMap<u64, JointState> = log
+        .typed(&topics::SLAVE_JOINT_STATES)
+        .into_iter()
+        .filter_map(|(t, m)| m.ok().map(|m| (t, m)))
+        .collect();
+    let master_states: BTreeMap<u64, JointState> = log
+        .typed(&topics::MASTER_JOINT_STATES)
+        .into_iter()
+        .filter_map(|(t, m)| m.ok().map(|m| (t, m)))
+        .collect();
+    let joints = |m: &JointState| -> Option<(JointVector, f64)> {
+        (m.position.len() >= 7).then(|| {
+            let q = JointVector::from_column_slice(&m.position[..7]);
+            let opening = if m.position.len() >= 9 {
+                m.position[7] + m.position[8]
+            } else {
+                model.finger_opening_m
+            };
+            (q, opening)
+        })
+    };
+    let start = robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0);
+    for (time, m) in log.typed(&topics::TF) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
+        let slave_expect = match slave_states.get(&time) {
+            Some(js) => joints(js).map(|(q, o)| robot_transforms(&model, &q, o, time)),
+            None if slave_states.is_empty() => Some(start.clone()),
+            None => None,
+        };
+        let master_expect = master_states.get(&time).and_then(joints).map(|(q, _)| {
+            let opening = slave_states
+                .get(&time)
+                .and_then(joints)
+                .map(|(_, o)| o)
+                .unwrap_or(model.finger_opening_m);
+            robot_transforms(&model, &q, opening, time)
+        });
         for t in &m.transforms {
-            let want = expect
-                .transforms
-                .iter()
-                .find(|w| w.child_frame_id == t.child_frame_id);
+            let (expect, child) = match t.child_frame_id.strip_prefix(MASTER_FRAME_PREFIX) {
+                Some(child) => (master_expect.as_ref(), child),
+                None => (slave_expect.as_ref(), t.child_frame_id.as_str()),
+            };
+            if t.child_frame_id.starts_with(OBJECT_FRAME_PREFIX) || t.child_frame_id == TARGET_FRAME
+            {
+                continue;
+            }
+            let want = expect.and_then(|e| e.transforms.iter().find(|w| w.child_frame_id == child));
             let err = match want {
                 Some(w) => {
                     let a = &t.transform;
@@ -224,7 +269,13 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 }
                 None => f64::INFINITY,
             };
-            tf.compare(err, || format!("frame {}", t.child_frame_id));
+            tf.compare(err, || {
+                format!(
+                    "/tf at {}: frame {}",
+                    graspcue_log::dump::format_time(time),
+                    t.child_frame_id
+                )
+            });
         }
     }
     checks.push(tf);

@@ -161,10 +161,11 @@ fn clamp(model: &Model, q: &JointVector) -> JointVector {
     JointVector::from_fn(|i, _| q[i].clamp(model.q_min_rad[i], model.q_max_rad[i]))
 }
 
-/// The k-th restart seed (k ≥ 1): `q_ready`, then the Halton sequence (bases 2, 3, 5, 7, 11,
-/// 13, 17) over the central 80 % of each joint's range.
-fn restart_seed(model: &Model, k: usize) -> JointVector {
-    if k == 1 {
+/// The k-th restart seed of [`ik`] (k ≥ 1): `q_ready`, then the Halton sequence (bases 2, 3, 5,
+/// 7, 11, 13, 17) over the central 80 % of each joint's range. Deterministic; `k = 0` is
+/// treated as `k = 1`.
+pub fn restart_seed(model: &Model, k: usize) -> JointVector {
+    if k <= 1 {
         return super::Model::q_ready();
     }
     const BASES: [usize; NQ] = [2, 3, 5, 7, 11, 13, 17];

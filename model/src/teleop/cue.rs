@@ -6,10 +6,11 @@
 //! - offline: every pool candidate's post-grasp cost `H`, the median classes (§II.C) and, for
 //!   each desired candidate, `q_d`, the arm configuration at the grasp of its best clean path;
 //! - attraction, eq. (9): `-k_v (qd - qd_d) - k_p (q - q_d)` with `qd_d = 0`, toward the desired
-//!   candidate nearest the hand (switching only when another is nearer by a margin, so the
-//!   target does not chatter between neighbours);
+//!   candidate nearest the hand in pose (position distance plus a weight times the rotation
+//!   angle, so candidates at one point with other orientations are told apart), switching only
+//!   when another is nearer by a margin, so the target does not chatter between neighbours;
 //! - repulsion: `k_r alpha(d_u) J_vᵀ u`, `alpha` of eq. (10), `u` the unit vector from the
-//!   nearest undesired candidate to the hand;
+//!   nearest undesired candidate to the hand, `d_u` its pose distance (as for the target);
 //! - both scaled by the zone function `f(d_e)` of eq. (11), `d_e` the distance from the hand to
 //!   the target.
 //!
@@ -24,7 +25,7 @@
 use super::device::pseudo_inverse_transpose;
 use super::Vector6;
 use crate::panda::{Jacobian, JointVector, Model};
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
@@ -112,6 +113,9 @@ pub struct Hg2Params {
     pub sigma_per_m2: f64,
     /// The attraction target switches only to a desired candidate nearer by this, m.
     pub switch_margin_m: f64,
+    /// Metres per radian in the pose distance that picks the nearest candidates (position
+    /// distance plus this times the rotation angle, up to the finger-swapped twin).
+    pub rotation_weight_m_per_rad: f64,
 }
 
 impl Default for Hg2Params {
@@ -120,12 +124,13 @@ impl Default for Hg2Params {
         Hg2Params {
             kp_nm_per_rad: 4.0,
             kv_nm_s_per_rad: 0.8,
-            kr_nm: 0.4,
+            kr_nm: 0.2,
             d_r_m: 0.05,
             d1_m: 0.2,
             d2_m: 0.3,
             sigma_per_m2: 500.0,
             switch_margin_m: 0.02,
+            rotation_weight_m_per_rad: 0.05,
         }
     }
 }
@@ -273,6 +278,14 @@ fn distance(a: &Isometry3<f64>, p: &Vector3<f64>) -> f64 {
     (a.translation.vector - p).norm()
 }
 
+/// Rotation angle between a candidate and the hand, up to the finger-swapped twin.
+pub fn twin_angle(candidate: &UnitQuaternion<f64>, hand: &UnitQuaternion<f64>) -> f64 {
+    let a = candidate.angle_to(hand);
+    // The twin is a half turn about the candidate's z: its angle is the rest of the way round.
+    let twin = (candidate * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI)).angle_to(hand);
+    a.min(twin)
+}
+
 /// The cue of `policy` at `input`. `memory` carries the attraction target between ticks.
 pub fn compute_cue(
     model: &Model,
@@ -282,11 +295,23 @@ pub fn compute_cue(
     input: &CueInput<'_>,
 ) -> Cue {
     let hand = input.world_from_hand.translation.vector;
-    // Nearest desired with hysteresis, nearest undesired.
+    let weight = match &policy.law {
+        CueLaw::Hg2(p) => p.rotation_weight_m_per_rad,
+        CueLaw::None => 0.05,
+    };
+    let pose_distance = |g: &GuidanceGrasp| {
+        distance(&g.world_from_grasp, &hand)
+            + weight
+                * twin_angle(
+                    &g.world_from_grasp.rotation,
+                    &input.world_from_hand.rotation,
+                )
+    };
+    // Nearest desired (with hysteresis) and nearest undesired, in pose distance.
     let mut best_desired: Option<(usize, f64)> = None;
     let mut best_undesired: Option<(usize, f64)> = None;
     for (k, g) in guidance.grasps.iter().enumerate() {
-        let d = distance(&g.world_from_grasp, &hand);
+        let d = pose_distance(g);
         let slot = if g.desired {
             &mut best_desired
         } else {
@@ -302,7 +327,7 @@ pub fn compute_cue(
     };
     let target = match (memory.target, best_desired) {
         (Some(t), Some((b, db))) if t < guidance.grasps.len() && guidance.grasps[t].desired => {
-            let dt = distance(&guidance.grasps[t].world_from_grasp, &hand);
+            let dt = pose_distance(&guidance.grasps[t]);
             if db < dt - margin {
                 Some((b, db))
             } else {
@@ -312,7 +337,12 @@ pub fn compute_cue(
         (_, best) => best,
     };
     memory.target = target.map(|(k, _)| k);
-    let d_e_m = target.map_or(f64::INFINITY, |(_, d)| d);
+    // Eq. (11)'s d_e is the Euclidean distance to the target.
+    let d_e_m = target.map_or(f64::INFINITY, |(k, _)| {
+        distance(&guidance.grasps[k].world_from_grasp, &hand)
+    });
+    // d_u of eq. (10): the pose distance to the nearest undesired candidate (a candidate at
+    // the hand's position but turned away is another grasp, farther away).
     let d_u_m = best_undesired.map_or(f64::INFINITY, |(_, d)| d);
     let mut cue = Cue {
         raw_torques_nm: JointVector::zeros(),
@@ -343,8 +373,9 @@ pub fn compute_cue(
     }
     if let Some((k, d_u)) = best_undesired {
         cue.alpha = alpha(d_u, p.d_r_m);
-        if d_u > 1e-9 {
-            let u = (hand - guidance.grasps[k].world_from_grasp.translation.vector) / d_u;
+        let away = hand - guidance.grasps[k].world_from_grasp.translation.vector;
+        if away.norm() > 1e-3 {
+            let u = away.normalize();
             let jv = input.jac_tcp.fixed_rows::<3>(0);
             raw += jv.transpose() * u * (p.kr_nm * cue.alpha);
         }

@@ -89,7 +89,9 @@ pub struct PandaMasterTorques {
 
 /// One step of the Panda master (seed 000 eqs. (5), (7), (8)): the operator's wrench `hand_wrench`
 /// at the TCP (base frame) and the informative torques `tau_info` move the compensated arm.
-/// `jac_tcp` is the TCP Jacobian at `state.q`.
+/// `jac_tcp` is the TCP Jacobian at `state.q`. The controller adds a joint damping
+/// `-D qd` (0 for the bare eq. (8) compensation).
+#[allow(clippy::too_many_arguments)]
 pub fn panda_master_step(
     model: &Model,
     data: &mut Data,
@@ -98,10 +100,13 @@ pub fn panda_master_step(
     tau_info: &JointVector,
     hand_wrench: &Vector6,
     hand_mass_kg: f64,
+    joint_damping_nm_s_per_rad: f64,
     dt_secs: f64,
 ) -> Result<PandaMasterTorques, DynamicsError> {
     let bias = rnea(model, data, &state.q, &state.qd, &JointVector::zeros());
-    let compensation = bias;
+    // Eq. (8)'s estimate from our RNEA, and the compliant controller's joint damping (part of
+    // eq. (5)'s control torque, what makes the master "feel like a haptic device").
+    let compensation = bias - state.qd * joint_damping_nm_s_per_rad;
     let hand = jac_tcp.transpose() * hand_wrench;
     let tau_motor = saturate(model, &(compensation + tau_info));
     let m = crba(model, data, &state.q) + hand_inertia(jac_tcp, hand_mass_kg);
@@ -421,6 +426,7 @@ mod tests {
                 &JointVector::zeros(),
                 &Vector6::zeros(),
                 1.5,
+                1.0,
                 1e-3,
             )
             .unwrap();
@@ -441,7 +447,7 @@ mod tests {
         let tau = JointVector::from_column_slice(&[0.5, -0.3, 0.2, 0.1, -0.1, 0.05, 0.02]);
         let w = Vector6::new(2.0, -1.0, 0.5, 0.1, 0.0, -0.05);
         let dt = 1e-3;
-        panda_master_step(&model, &mut data, &mut s, &jac, &tau, &w, 1.5, dt).unwrap();
+        panda_master_step(&model, &mut data, &mut s, &jac, &tau, &w, 1.5, 2.0, dt).unwrap();
         let m = crba(&model, &mut data, &q) + hand_inertia(&jac, 1.5);
         let want = m.try_inverse().unwrap() * (tau + jac.transpose() * w) * dt;
         assert!((s.qd - want).amax() < 1e-12, "{} vs {}", s.qd, want);

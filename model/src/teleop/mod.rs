@@ -23,3 +23,55 @@ pub mod operator;
 
 /// A 6-vector: linear part first (force N or velocity m/s), then angular (torque N·m or rad/s).
 pub type Vector6 = nalgebra::Vector6<f64>;
+
+/// Which master the operator holds, with its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MasterKind {
+    /// A second Panda; the slave mirrors its joints (seed 000).
+    Panda {
+        tracking: device::JointTracking,
+        /// The master controller's joint damping, N·m·s/rad.
+        joint_damping_nm_s_per_rad: f64,
+    },
+    /// A 6-DoF impedance device with Cartesian bilateral coupling (seed 001).
+    Impedance {
+        device: device::ImpedanceDevice,
+        coupling: device::CartesianCoupling,
+    },
+}
+
+impl MasterKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MasterKind::Panda { .. } => "panda",
+            MasterKind::Impedance { .. } => "impedance",
+        }
+    }
+}
+
+/// The loop's own parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrialParams {
+    /// Control period, s (1 kHz by default, the Panda's FCI rate).
+    pub dt_secs: f64,
+    /// The reach phase ends in a timeout after this, s.
+    pub timeout_secs: f64,
+    /// Finger closing speed (total opening rate), m/s (panda.md: the driver limits it to 0.1).
+    pub gripper_speed_m_per_s: f64,
+    /// Opening of the gripper during the reach, m.
+    pub open_width_m: f64,
+    /// The ground-truth contact check of the executed post-grasp motion runs this often, s.
+    pub contact_check_period_secs: f64,
+}
+
+impl Default for TrialParams {
+    fn default() -> Self {
+        TrialParams {
+            dt_secs: 1e-3,
+            timeout_secs: 20.0,
+            gripper_speed_m_per_s: 0.1,
+            open_width_m: crate::panda::MAX_OPENING_M,
+            contact_check_period_secs: 0.01,
+        }
+    }
+}

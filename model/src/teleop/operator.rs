@@ -16,8 +16,12 @@
 //!   as it was `reaction_delay_secs` ago.
 //! - **Re-targeting**: when the perceived cue force pushes against the direction to the target
 //!   or sideways by more than a threshold, continuously for a dwell time, the operator takes the
-//!   candidate the cue points to (largest cosine between the cue force and the direction to the
-//!   candidate, at least `retarget_min_cosine`), and marks a target that repelled as rejected.
+//!   candidate the cue points to (within `acos(retarget_min_cosine)` of the force, the one
+//!   nearest where the force would carry the hand against its stiffness), and marks a target
+//!   that repelled as rejected.
+//!   Within `commit_distance_m` of the target the operator no longer re-targets.
+//! - **Corrections** are planned once the seen hand has settled (slower than
+//!   `settle_speed_m_per_s`), so the lag of a moving hand is not mistaken for an error.
 //! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
 //!   up to the finger-swapped twin) and nearly still, the operator closes the gripper.
 //!
@@ -78,6 +82,10 @@ pub struct OperatorParams {
     pub retarget_min_cosine: f64,
     /// At most this many re-targetings per trial.
     pub max_retargets: u32,
+    /// Within this distance of the target the operator is committed (no re-targeting), m.
+    pub commit_distance_m: f64,
+    /// A correction is planned only once the seen hand moves slower than this, m/s.
+    pub settle_speed_m_per_s: f64,
 }
 
 impl Default for OperatorParams {
@@ -86,8 +94,8 @@ impl Default for OperatorParams {
             hand_mass_kg: 1.5,
             hand_damping_n_s_per_m: 15.0,
             hand_stiffness_n_per_m: 300.0,
-            hand_stiffness_nm_per_rad: 3.0,
-            hand_damping_nm_s_per_rad: 0.3,
+            hand_stiffness_nm_per_rad: 10.0,
+            hand_damping_nm_s_per_rad: 0.8,
             reaction_delay_secs: 0.15,
             fitts_a_secs: 0.3,
             fitts_b_secs_per_bit: 0.2,
@@ -104,8 +112,10 @@ impl Default for OperatorParams {
             still_angular_speed_rad_per_s: 0.2,
             retarget_force_n: 1.5,
             retarget_dwell_secs: 0.3,
-            retarget_min_cosine: 0.5,
-            max_retargets: 4,
+            retarget_min_cosine: 0.0,
+            max_retargets: 8,
+            commit_distance_m: 0.01,
+            settle_speed_m_per_s: 0.05,
         }
     }
 }
@@ -354,11 +364,21 @@ impl Operator {
         self.movement = Submovement::new(now, goal, time_secs, duration);
     }
 
-    fn choose_new_target(&self, hand: &Vector3<f64>, force: &Vector3<f64>) -> Option<usize> {
+    /// The candidate the cue points to: among those within `acos(retarget_min_cosine)` of the
+    /// force's direction, the one nearest the point the force would carry the hand to against
+    /// its stiffness (`hand + F / K`, at least 2 cm along `F`).
+    fn choose_new_target(
+        &self,
+        hand: &Vector3<f64>,
+        hand_rotation: &UnitQuaternion<f64>,
+        force: &Vector3<f64>,
+    ) -> Option<usize> {
         let f = force.norm();
         if f < 1e-12 {
             return None;
         }
+        let reach = (f / self.params.hand_stiffness_n_per_m.max(1e-9)).max(0.02);
+        let lead = hand + force * (reach / f);
         let mut best: Option<(usize, f64)> = None;
         for (k, t) in self.targets.iter().enumerate() {
             if k == self.current || self.rejected[k] {
@@ -370,8 +390,11 @@ impl Operator {
                 continue;
             }
             let cos = d.dot(force) / (n * f);
-            if cos >= self.params.retarget_min_cosine && best.is_none_or(|(_, b)| cos > b) {
-                best = Some((k, cos));
+            let miss = (t.world_from_grasp.translation.vector - lead).norm()
+                + self.params.rotation_radius_m
+                    * super::cue::twin_angle(&t.world_from_grasp.rotation, hand_rotation);
+            if cos >= self.params.retarget_min_cosine && best.is_none_or(|(_, b)| miss < b) {
+                best = Some((k, miss));
             }
         }
         best.map(|(k, _)| k)
@@ -424,7 +447,8 @@ impl Operator {
         } else {
             (0.0, 0.0)
         };
-        let pushing = along < -p.retarget_force_n || sideways > p.retarget_force_n;
+        let pushing = dist > p.commit_distance_m
+            && (along < -p.retarget_force_n || sideways > p.retarget_force_n);
         if pushing && t >= self.refractory_until_secs {
             self.push_secs += dt_secs;
         } else {
@@ -433,7 +457,7 @@ impl Operator {
         if self.push_secs >= p.retarget_dwell_secs && self.retargets < p.max_retargets {
             self.push_secs = 0.0;
             self.refractory_until_secs = t + p.retarget_dwell_secs;
-            if let Some(k) = self.choose_new_target(&hand, &force) {
+            if let Some(k) = self.choose_new_target(&hand, &seen.world_from_hand.rotation, &force) {
                 let reason = if along < -p.retarget_force_n {
                     self.rejected[self.current] = true;
                     RetargetReason::Repelled
@@ -458,8 +482,11 @@ impl Operator {
                 return (self.movement.at(t), decision);
             }
         }
-        // The end of the current submovement, seen through the delay.
-        if t >= self.movement.end_secs() + p.reaction_delay_secs {
+        // The end of the current submovement, seen through the delay, once the hand settles.
+        let seen_speed = seen.hand_twist.fixed_rows::<3>(0).norm();
+        if t >= self.movement.end_secs() + p.reaction_delay_secs
+            && seen_speed < p.settle_speed_m_per_s
+        {
             let aim = self.aim(self.stage, &seen.world_from_hand);
             let err_m = (aim.translation.vector - hand).norm();
             let err_rad = aim.rotation.angle_to(&seen.world_from_hand.rotation);

@@ -1,0 +1,440 @@
+//! The scenario sections of a trial: `[trial]`, `[master]`, `[operator]`, `[policy.*]` and
+//! `[log]`, each optional, every field optional with the model's default. They become `model`
+//! values once ([`TrialSetup`]); the loop never sees these types.
+//!
+//! ```toml
+//! [trial]
+//! dt_secs = 0.001                     # control period (1 kHz)
+//! timeout_secs = 20.0                 # the reach phase ends in a timeout after this
+//! gripper_speed_m_per_s = 0.1         # finger closing speed (total opening rate)
+//! open_width_m = 0.08                 # gripper opening during the reach
+//! contact_check_period_secs = 0.01    # ground-truth check of the executed post-grasp motion
+//!
+//! [master]
+//! kind = "panda"                      # seed 000: a second Panda, joint mirroring
+//! tracking_kp_per_s2 = 2500.0         # slave's computed-torque tracking gains
+//! tracking_kd_per_s = 100.0
+//! joint_damping_nm_s_per_rad = 2.0    # the master controller's joint damping
+//! # kind = "impedance"                # seed 001: 6-DoF impedance device, Cartesian coupling
+//! # mass_kg = 0.4, inertia_kg_m2 = 0.002, damping_n_s_per_m = 2.0, damping_nm_s_per_rad = 0.02,
+//! # workspace_scale = 1.5, max_force_n = 30.0, max_torque_nm = 3.0,
+//! # stiffness_n_per_m = 1500.0, coupling_damping_n_s_per_m = 80.0 (eq. (1) K_s, K_d),
+//! # stiffness_nm_per_rad = 40.0, coupling_damping_nm_s_per_rad = 1.5,
+//! # null_stiffness_nm_per_rad = 5.0, null_damping_nm_s_per_rad = 1.0
+//!
+//! [operator]                          # the simulated operator (model::teleop::operator)
+//! intuitive_grasp = "horizontal_bar"  # a [[grasps]] name: the first target is the pool
+//!                                     # candidate nearest it (default: the nearest candidate)
+//! hand_mass_kg = 1.5                  # hand impedance
+//! hand_damping_n_s_per_m = 15.0
+//! hand_stiffness_n_per_m = 300.0
+//! hand_stiffness_nm_per_rad = 10.0
+//! hand_damping_nm_s_per_rad = 0.8
+//! reaction_delay_secs = 0.15
+//! fitts_a_secs = 0.3                  # Fitts' law MT = a + b log2(D / W + 1)
+//! fitts_b_secs_per_bit = 0.2
+//! rotation_radius_m = 0.05            # Fitts distance per radian of rotation
+//! endpoint_noise_ratio = 0.04         # submovement end-point noise per unit amplitude
+//! force_noise_n = 0.3                 # motor noise (Ornstein–Uhlenbeck) ...
+//! torque_noise_nm = 0.01
+//! noise_time_constant_secs = 0.05     # ... and its correlation time
+//! pre_grasp_offset_m = 0.06           # pre-grasp back-off along the approach axis
+//! pre_grasp_tolerance_m = 0.02
+//! grasp_tolerance_m = 0.01            # grasp when this close ...
+//! grasp_tolerance_rad = 0.15
+//! still_speed_m_per_s = 0.02          # ... and nearly still
+//! still_angular_speed_rad_per_s = 0.2
+//! retarget_force_n = 1.5              # re-target when the cue pushes elsewhere this hard ...
+//! retarget_dwell_secs = 0.3           # ... for this long
+//! retarget_min_cosine = 0.0           # the new target lies within acos(this) of the cue
+//! max_retargets = 8
+//! commit_distance_m = 0.01            # no re-targeting this close to the target
+//! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
+//!
+//! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
+//! kp_nm_per_rad = 4.0
+//! kv_nm_s_per_rad = 0.8
+//! kr_nm = 0.2                         # repulsion gain (k_r alpha is a force)
+//! d_r_m = 0.05                        # eq. (10)
+//! d1_m = 0.2                          # eq. (11)
+//! d2_m = 0.3
+//! sigma_per_m2 = 500.0
+//! switch_margin_m = 0.02              # hysteresis of the attraction target
+//! rotation_weight_m_per_rad = 0.05    # pose distance: m + this x rad picks the nearest
+//!
+//! [log]
+//! tf_period_secs = 0.02               # /tf of both arms, hand, object and target
+//! series_period_secs = 0.01           # /series/* plot topics
+//! ```
+
+use crate::scenario::{NamedGrasp, ScenarioError, Validator};
+use graspcue_model::teleop::cue::{CueLaw, Hg2Params, Policy, PolicyId};
+use graspcue_model::teleop::device::{CartesianCoupling, ImpedanceDevice, JointTracking};
+use graspcue_model::teleop::operator::OperatorParams;
+use graspcue_model::teleop::{MasterKind, TrialParams};
+use serde::Deserialize;
+
+/// How often the derived topics are written (joint states and cues are every tick).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogRates {
+    pub tf_period_secs: f64,
+    pub series_period_secs: f64,
+}
+
+impl Default for LogRates {
+    fn default() -> Self {
+        LogRates {
+            tf_period_secs: 0.02,
+            series_period_secs: 0.01,
+        }
+    }
+}
+
+/// A section of numbers, each defaulting to a model value and checked on load.
+macro_rules! section {
+    (
+        $(#[$m:meta])* $name:ident => $model:ty {
+            $( $field:ident : $ty:ty => $check:ident ),* $(,)?
+        } $( extra { $( $(#[$em:meta])* $efield:ident : $ety:ty ),* $(,)? } )?
+    ) => {
+        $(#[$m])*
+        #[derive(Clone, Debug, Deserialize, PartialEq)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $name {
+            $( pub $field: $ty, )*
+            $( $( $(#[$em])* pub $efield: $ety, )* )?
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                let d = <$model>::default();
+                $name {
+                    $( $field: d.$field, )*
+                    $( $( $efield: Default::default(), )* )?
+                }
+            }
+        }
+
+        impl $name {
+            fn check(&self, v: &Validator<'_>, prefix: &str) -> Result<(), ScenarioError> {
+                $( v.$check(&format!("{prefix}.{}", stringify!($field)), self.$field as f64)?; )*
+                Ok(())
+            }
+
+            fn apply(&self, m: &mut $model) {
+                $( m.$field = self.$field; )*
+            }
+        }
+    };
+}
+
+section! {
+    /// `[trial]`.
+    TrialSection => TrialParams {
+        dt_secs: f64 => positive_step,
+        timeout_secs: f64 => positive_one,
+        gripper_speed_m_per_s: f64 => positive_one,
+        open_width_m: f64 => opening,
+        contact_check_period_secs: f64 => positive_one,
+    }
+}
+
+section! {
+    /// `[operator]`.
+    OperatorSection => OperatorParams {
+        hand_mass_kg: f64 => non_negative_one,
+        hand_damping_n_s_per_m: f64 => non_negative_one,
+        hand_stiffness_n_per_m: f64 => non_negative_one,
+        hand_stiffness_nm_per_rad: f64 => non_negative_one,
+        hand_damping_nm_s_per_rad: f64 => non_negative_one,
+        reaction_delay_secs: f64 => delay,
+        fitts_a_secs: f64 => non_negative_one,
+        fitts_b_secs_per_bit: f64 => non_negative_one,
+        rotation_radius_m: f64 => non_negative_one,
+        endpoint_noise_ratio: f64 => non_negative_one,
+        force_noise_n: f64 => non_negative_one,
+        torque_noise_nm: f64 => non_negative_one,
+        noise_time_constant_secs: f64 => positive_one,
+        pre_grasp_offset_m: f64 => non_negative_one,
+        pre_grasp_tolerance_m: f64 => positive_one,
+        grasp_tolerance_m: f64 => positive_one,
+        grasp_tolerance_rad: f64 => positive_one,
+        still_speed_m_per_s: f64 => positive_one,
+        still_angular_speed_rad_per_s: f64 => positive_one,
+        retarget_force_n: f64 => non_negative_one,
+        retarget_dwell_secs: f64 => non_negative_one,
+        retarget_min_cosine: f64 => cosine,
+        max_retargets: u32 => non_negative_one,
+        commit_distance_m: f64 => non_negative_one,
+        settle_speed_m_per_s: f64 => positive_one,
+    } extra {
+        /// A `[[grasps]]` name: the first target is the pool candidate nearest it.
+        intuitive_grasp: Option<String>,
+    }
+}
+
+section! {
+    /// `[policy.p7]`.
+    Hg2Section => Hg2Params {
+        kp_nm_per_rad: f64 => non_negative_one,
+        kv_nm_s_per_rad: f64 => non_negative_one,
+        kr_nm: f64 => non_negative_one,
+        d_r_m: f64 => positive_one,
+        d1_m: f64 => non_negative_one,
+        d2_m: f64 => positive_one,
+        sigma_per_m2: f64 => non_negative_one,
+        switch_margin_m: f64 => non_negative_one,
+        rotation_weight_m_per_rad: f64 => non_negative_one,
+    }
+}
+
+/// The Panda master controller's default joint damping, N·m·s/rad.
+pub const PANDA_MASTER_JOINT_DAMPING: f64 = 2.0;
+
+/// The slave's tracking gains under the Panda master, and the master's joint damping.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PandaMasterSection {
+    pub tracking_kp_per_s2: f64,
+    pub tracking_kd_per_s: f64,
+    pub joint_damping_nm_s_per_rad: f64,
+}
+
+impl Default for PandaMasterSection {
+    fn default() -> Self {
+        let t = JointTracking::default();
+        PandaMasterSection {
+            tracking_kp_per_s2: t.kp_per_s2,
+            tracking_kd_per_s: t.kd_per_s,
+            joint_damping_nm_s_per_rad: PANDA_MASTER_JOINT_DAMPING,
+        }
+    }
+}
+
+/// The impedance device and its coupling.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpedanceMasterSection {
+    pub mass_kg: f64,
+    pub inertia_kg_m2: f64,
+    pub damping_n_s_per_m: f64,
+    pub damping_nm_s_per_rad: f64,
+    pub workspace_scale: f64,
+    pub max_force_n: f64,
+    pub max_torque_nm: f64,
+    pub stiffness_n_per_m: f64,
+    pub coupling_damping_n_s_per_m: f64,
+    pub stiffness_nm_per_rad: f64,
+    pub coupling_damping_nm_s_per_rad: f64,
+    pub null_stiffness_nm_per_rad: f64,
+    pub null_damping_nm_s_per_rad: f64,
+}
+
+impl Default for ImpedanceMasterSection {
+    fn default() -> Self {
+        let d = ImpedanceDevice::default();
+        let c = CartesianCoupling::default();
+        ImpedanceMasterSection {
+            mass_kg: d.mass_kg,
+            inertia_kg_m2: d.inertia_kg_m2,
+            damping_n_s_per_m: d.damping_n_s_per_m,
+            damping_nm_s_per_rad: d.damping_nm_s_per_rad,
+            workspace_scale: d.workspace_scale,
+            max_force_n: d.max_force_n,
+            max_torque_nm: d.max_torque_nm,
+            stiffness_n_per_m: c.stiffness_n_per_m,
+            coupling_damping_n_s_per_m: c.damping_n_s_per_m,
+            stiffness_nm_per_rad: c.stiffness_nm_per_rad,
+            coupling_damping_nm_s_per_rad: c.damping_nm_s_per_rad,
+            null_stiffness_nm_per_rad: c.null_stiffness_nm_per_rad,
+            null_damping_nm_s_per_rad: c.null_damping_nm_s_per_rad,
+        }
+    }
+}
+
+/// `[master]`: `kind = "panda"` (default) or `"impedance"`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum MasterSection {
+    Panda(PandaMasterSection),
+    Impedance(ImpedanceMasterSection),
+}
+
+impl Default for MasterSection {
+    fn default() -> Self {
+        MasterSection::Panda(PandaMasterSection::default())
+    }
+}
+
+/// `[policy]`: one sub-table per parametrised policy.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PolicySection {
+    pub p7: Hg2Section,
+}
+
+/// `[log]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogSection {
+    pub tf_period_secs: f64,
+    pub series_period_secs: f64,
+}
+
+impl Default for LogSection {
+    fn default() -> Self {
+        let r = LogRates::default();
+        LogSection {
+            tf_period_secs: r.tf_period_secs,
+            series_period_secs: r.series_period_secs,
+        }
+    }
+}
+
+/// The trial sections of a scenario file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrialSections<'a> {
+    pub trial: Option<&'a TrialSection>,
+    pub master: Option<&'a MasterSection>,
+    pub operator: Option<&'a OperatorSection>,
+    pub policy: Option<&'a PolicySection>,
+    pub log: Option<&'a LogSection>,
+}
+
+/// A trial's parameters in model values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialSetup {
+    pub params: TrialParams,
+    pub master: MasterKind,
+    pub operator: OperatorParams,
+    /// Index into `Scenario::grasps` of the operator's intuitive grasp.
+    pub intuitive_grasp: Option<usize>,
+    pub hg2: Hg2Params,
+    pub log: LogRates,
+}
+
+impl TrialSetup {
+    /// The policy `id` with this scenario's parameters; `None` for ids whose law does not
+    /// exist yet.
+    pub fn policy(&self, id: PolicyId) -> Option<Policy> {
+        let mut p = Policy::with_defaults(id)?;
+        if let CueLaw::Hg2(h) = &mut p.law {
+            *h = self.hg2;
+        }
+        Some(p)
+    }
+}
+
+pub(crate) fn trial_setup(
+    v: &Validator<'_>,
+    s: &TrialSections<'_>,
+    grasps: &[NamedGrasp],
+) -> Result<TrialSetup, ScenarioError> {
+    let mut params = TrialParams::default();
+    if let Some(t) = s.trial {
+        t.check(v, "trial")?;
+        t.apply(&mut params);
+    }
+    let mut operator = OperatorParams::default();
+    let mut intuitive_grasp = None;
+    if let Some(o) = s.operator {
+        o.check(v, "operator")?;
+        o.apply(&mut operator);
+        if let Some(name) = &o.intuitive_grasp {
+            intuitive_grasp =
+                Some(grasps.iter().position(|g| &g.name == name).ok_or_else(|| {
+                    v.err(
+                        "operator.intuitive_grasp",
+                        format!("no [[grasps]] entry named {name:?}"),
+                    )
+                })?);
+        }
+    }
+    let mut hg2 = Hg2Params::default();
+    if let Some(p) = s.policy {
+        p.p7.check(v, "policy.p7")?;
+        p.p7.apply(&mut hg2);
+        if hg2.d2_m <= hg2.d1_m {
+            return Err(v.err("policy.p7.d2_m", "must exceed d1_m"));
+        }
+    }
+    let master = match s.master.cloned().unwrap_or_default() {
+        MasterSection::Panda(m) => {
+            v.positive_one("master.tracking_kp_per_s2", m.tracking_kp_per_s2)?;
+            v.positive_one("master.tracking_kd_per_s", m.tracking_kd_per_s)?;
+            v.non_negative_one(
+                "master.joint_damping_nm_s_per_rad",
+                m.joint_damping_nm_s_per_rad,
+            )?;
+            MasterKind::Panda {
+                tracking: JointTracking {
+                    kp_per_s2: m.tracking_kp_per_s2,
+                    kd_per_s: m.tracking_kd_per_s,
+                },
+                joint_damping_nm_s_per_rad: m.joint_damping_nm_s_per_rad,
+            }
+        }
+        MasterSection::Impedance(m) => {
+            for (f, x) in [
+                ("mass_kg", m.mass_kg),
+                ("inertia_kg_m2", m.inertia_kg_m2),
+                ("workspace_scale", m.workspace_scale),
+                ("max_force_n", m.max_force_n),
+                ("max_torque_nm", m.max_torque_nm),
+            ] {
+                v.positive_one(&format!("master.{f}"), x)?;
+            }
+            for (f, x) in [
+                ("damping_n_s_per_m", m.damping_n_s_per_m),
+                ("damping_nm_s_per_rad", m.damping_nm_s_per_rad),
+                ("stiffness_n_per_m", m.stiffness_n_per_m),
+                ("coupling_damping_n_s_per_m", m.coupling_damping_n_s_per_m),
+                ("stiffness_nm_per_rad", m.stiffness_nm_per_rad),
+                (
+                    "coupling_damping_nm_s_per_rad",
+                    m.coupling_damping_nm_s_per_rad,
+                ),
+                ("null_stiffness_nm_per_rad", m.null_stiffness_nm_per_rad),
+                ("null_damping_nm_s_per_rad", m.null_damping_nm_s_per_rad),
+            ] {
+                v.non_negative_one(&format!("master.{f}"), x)?;
+            }
+            MasterKind::Impedance {
+                device: ImpedanceDevice {
+                    mass_kg: m.mass_kg,
+                    inertia_kg_m2: m.inertia_kg_m2,
+                    damping_n_s_per_m: m.damping_n_s_per_m,
+                    damping_nm_s_per_rad: m.damping_nm_s_per_rad,
+                    workspace_scale: m.workspace_scale,
+                    max_force_n: m.max_force_n,
+                    max_torque_nm: m.max_torque_nm,
+                },
+                coupling: CartesianCoupling {
+                    stiffness_n_per_m: m.stiffness_n_per_m,
+                    damping_n_s_per_m: m.coupling_damping_n_s_per_m,
+                    stiffness_nm_per_rad: m.stiffness_nm_per_rad,
+                    damping_nm_s_per_rad: m.coupling_damping_nm_s_per_rad,
+                    null_stiffness_nm_per_rad: m.null_stiffness_nm_per_rad,
+                    null_damping_nm_s_per_rad: m.null_damping_nm_s_per_rad,
+                },
+            }
+        }
+    };
+    let mut log = LogRates::default();
+    if let Some(l) = s.log {
+        v.positive_one("log.tf_period_secs", l.tf_period_secs)?;
+        v.positive_one("log.series_period_secs", l.series_period_secs)?;
+        log = LogRates {
+            tf_period_secs: l.tf_period_secs,
+            series_period_secs: l.series_period_secs,
+        };
+    }
+    Ok(TrialSetup {
+        params,
+        master,
+        operator,
+        intuitive_grasp,
+        hg2,
+        log,
+    })
+}

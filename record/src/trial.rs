@@ -1,0 +1,963 @@
+//! One trial of the simulated teleop loop, in sim time at the scenario's `dt` (1 kHz).
+//!
+//! Signal path per tick: the operator (reading a delayed percept of the slave's hand and the
+//! cue it feels) → hand wrench on the master → master dynamics → coupling → slave dynamics; the
+//! policy's cue is computed from the state at the start of the tick and acts on the master in
+//! the same tick. Everything logged for tick `k` is the state at `t_k = k dt` and what was
+//! computed from it, so replay can recompute the cue from the logged joint states.
+//!
+//! Phases: reach-to-grasp (operator in control, cues on) → grasp (the gripper closes at its
+//! real speed; the operator holds) → post-grasp (the autonomous motion `^r x_c(t) · ^c x_g`,
+//! `^c x_g = (^r x_c)⁻¹ ^r x_e` at the moment the fingers closed, its joint path solved from
+//! the slave's actual configuration, tracked by the slave, with the ground-truth contact check
+//! of the executed motion) → done. Outcomes: success, collision (link, obstacle, time), IK
+//! failure (the post-grasp path has no clean solution from the slave's configuration), timeout
+//! (no grasp within `timeout_secs`).
+//!
+//! Everything before the first tick happens before it: the plan (cameras, LoCoMo pool, offline
+//! costs and classes, `q_d` of every desired candidate) is an input.
+
+use crate::grasps::GraspPlan;
+use crate::RecordError;
+use graspcue_log::mcap_write::{WriteSummary, WriterOptions};
+use graspcue_log::msgs::TrialEvent;
+use graspcue_log::scenario::Scenario;
+use graspcue_log::trial_log::{MasterLayout, MasterSample, TrialLog};
+use graspcue_model::contact::{Contact, ContactChecker};
+use graspcue_model::evaluate::GraspClass;
+use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
+use graspcue_model::teleop::cue::{
+    compute_cue, CueInput, CueMemory, Guidance, GuidanceGrasp, Policy,
+};
+use graspcue_model::teleop::device::{
+    cartesian_slave_step, coupling_wrench, impedance_device_step, panda_master_step,
+    track_joints_step, ArmState, DeviceState, JointTracking, WorkspaceMap,
+};
+use graspcue_model::teleop::motion::PoseReference;
+use graspcue_model::teleop::operator::{hand_wrench, Decision, Operator, OperatorTarget, Percept};
+use graspcue_model::teleop::{MasterKind, Vector6};
+use nalgebra::Isometry3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Where the Panda master stands in the world (beside the slave, as in seed 000 Fig. 1); its
+/// joint space is the slave's.
+pub fn master_base() -> Isometry3<f64> {
+    Isometry3::translation(0.0, 1.0, 0.0)
+}
+
+/// How a trial ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    Success,
+    Collision(Contact),
+    IkFailure,
+    Timeout,
+    /// Stopped from outside (Ctrl-C); the log is finished up to here.
+    Interrupted,
+}
+
+impl Outcome {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Outcome::Success => "success",
+            Outcome::Collision(_) => "collision",
+            Outcome::IkFailure => "ik_failure",
+            Outcome::Timeout => "timeout",
+            Outcome::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// The candidate the operator grasped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspChoice {
+    /// Index in the pool (its rank by LoCoMo score); `None` for the scenario's intuitive grasp
+    /// when the operator took it though the planner did not propose it.
+    pub rank: Option<usize>,
+    pub object: String,
+    pub class: GraspClass,
+    /// The candidate's offline `H` (infinite when its path is not clean).
+    pub cost_h: f64,
+    /// `H` of the grasp actually made (`^c x_g` from the hand pose, path from the slave's
+    /// configuration).
+    pub actual_cost_h: f64,
+}
+
+/// What a trial produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialResult {
+    pub outcome: Outcome,
+    pub time_to_grasp_secs: Option<f64>,
+    pub sim_secs: f64,
+    pub grasp: Option<GraspChoice>,
+    pub retargets: u32,
+    /// Length of the slave hand's path during the reach, m.
+    pub hand_path_m: f64,
+    pub ticks: u64,
+}
+
+/// A trial's inputs: the scenario, its plan, the policy, the seed.
+#[derive(Clone, Copy)]
+pub struct TrialInput<'a> {
+    pub scenario: &'a Scenario,
+    pub plan: &'a GraspPlan,
+    pub policy: Policy,
+    pub seed: u64,
+}
+
+/// The classified candidates of the carried object, as the cue laws see them.
+pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
+    let Some(task) = &scenario.task else {
+        return Guidance::default();
+    };
+    let mut grasps = Vec::new();
+    for (i, c) in plan.candidates.iter().enumerate() {
+        if c.object != Some(task.object) {
+            continue;
+        }
+        let desired = plan.classes.get(i) == Some(&GraspClass::Desired);
+        let q_grasp = plan.evaluations[i]
+            .as_ref()
+            .filter(|e| e.reachable && desired)
+            .map(|e| e.q_grasp);
+        if plan.classes.get(i) == Some(&GraspClass::Unknown) {
+            continue;
+        }
+        grasps.push(GuidanceGrasp {
+            index: i,
+            world_from_grasp: c.world_from_grasp,
+            desired,
+            q_grasp,
+        });
+    }
+    Guidance { grasps }
+}
+
+/// The operator's targets: the carried object's pool candidates (`index` = pool index) and,
+/// when the scenario names an intuitive grasp, that grasp itself (`index` = the pool's size): a
+/// person without cues grasps where intuition says, whether or not the planner proposed it.
+/// The first target is the intuitive grasp, else the candidate nearest the hand.
+pub fn operator_targets(
+    scenario: &Scenario,
+    plan: &GraspPlan,
+    world_from_hand: &Isometry3<f64>,
+) -> (Vec<OperatorTarget>, usize) {
+    let object = scenario.task.as_ref().map(|t| t.object);
+    let mut targets: Vec<OperatorTarget> = plan
+        .candidates
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| object.is_none() || c.object == object)
+        .map(|(i, c)| OperatorTarget {
+            index: i,
+            world_from_grasp: c.world_from_grasp,
+        })
+        .collect();
+    if let Some(g) = intuitive_grasp(scenario) {
+        targets.push(OperatorTarget {
+            index: plan.candidates.len(),
+            world_from_grasp: scenario.scene.objects[g.object].world_from_com * g.com_from_grasp,
+        });
+        return (targets.clone(), targets.len() - 1);
+    }
+    let first = targets
+        .iter()
+        .enumerate()
+        .min_by(|(_, a), (_, b)| {
+            let da =
+                (a.world_from_grasp.translation.vector - world_from_hand.translation.vector).norm();
+            let db =
+                (b.world_from_grasp.translation.vector - world_from_hand.translation.vector).norm();
+            da.total_cmp(&db)
+        })
+        .map(|(k, _)| k)
+        .unwrap_or(0);
+    (targets, first)
+}
+
+/// The scenario's intuitive grasp (`[operator] intuitive_grasp`), if named.
+pub fn intuitive_grasp(scenario: &Scenario) -> Option<&graspcue_log::scenario::NamedGrasp> {
+    scenario
+        .trial
+        .intuitive_grasp
+        .and_then(|g| scenario.grasps.get(g))
+}
+
+/// The pose and closing width of an operator target `index` (see [`operator_targets`]).
+fn target_of(scenario: &Scenario, plan: &GraspPlan, index: usize) -> Option<(Isometry3<f64>, f64)> {
+    match plan.candidates.get(index) {
+        Some(c) => Some((c.world_from_grasp, c.opening_m)),
+        None => intuitive_grasp(scenario).map(|g| {
+            (
+                scenario.scene.objects[g.object].world_from_com * g.com_from_grasp,
+                g.opening_m,
+            )
+        }),
+    }
+}
+
+/// The offline cost and class of an operator target: a pool candidate's from the plan; the
+/// intuitive grasp's evaluated like the pool and classed against the pool's median.
+fn target_class(
+    scenario: &Scenario,
+    plan: &GraspPlan,
+    index: usize,
+) -> Result<(f64, GraspClass), RecordError> {
+    if index < plan.candidates.len() {
+        let h = plan.evaluations[index]
+            .as_ref()
+            .map(|e| if e.reachable { e.cost_h } else { f64::INFINITY })
+            .unwrap_or(f64::NAN);
+        return Ok((
+            h,
+            plan.classes
+                .get(index)
+                .copied()
+                .unwrap_or(GraspClass::Unknown),
+        ));
+    }
+    let Some(g) = intuitive_grasp(scenario) else {
+        return Ok((f64::NAN, GraspClass::Unknown));
+    };
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let h = match scenario.evaluate_grasp(&model, &mut data, &g.com_from_grasp, g.opening_m) {
+        Some(Ok(e)) if e.path.reachable() => e.cost.total,
+        Some(Ok(_)) => f64::INFINITY,
+        Some(Err(e)) => return Err(RecordError::Scene(e.to_string())),
+        None => f64::NAN,
+    };
+    let mut costs = crate::grasps::class_costs(&plan.evaluations);
+    costs.push(Some(h));
+    let classes = graspcue_model::evaluate::classify(&costs);
+    Ok((h, classes.last().copied().unwrap_or(GraspClass::Unknown)))
+}
+
+/// The master's state.
+enum Master {
+    Panda {
+        state: ArmState,
+        data: Data,
+        jac: Jacobian,
+        tracking: JointTracking,
+        damping: f64,
+    },
+    Impedance {
+        state: DeviceState,
+        map: WorkspaceMap,
+        device: graspcue_model::teleop::device::ImpedanceDevice,
+        coupling: graspcue_model::teleop::device::CartesianCoupling,
+    },
+}
+
+enum Phase {
+    Reach,
+    Closing { index: usize, target_opening_m: f64 },
+    PostGrasp(PostGrasp),
+}
+
+struct PostGrasp {
+    start_secs: f64,
+    dt_secs: f64,
+    path_q: Vec<JointVector>,
+    tcp_from_com: Isometry3<f64>,
+    checker: ContactChecker,
+    nearest_m: Vec<f64>,
+    next_check_secs: f64,
+    checks: usize,
+}
+
+impl PostGrasp {
+    /// The planned configuration and velocity at `tau` seconds into the motion.
+    fn desired(&self, tau: f64) -> ArmState {
+        let n = self.path_q.len();
+        let x = (tau / self.dt_secs).max(0.0);
+        let k = (x.floor() as usize).min(n - 1);
+        if k + 1 >= n {
+            return ArmState::at_rest(self.path_q[n - 1]);
+        }
+        let frac = x - k as f64;
+        let step = self.path_q[k + 1] - self.path_q[k];
+        ArmState {
+            q: self.path_q[k] + step * frac,
+            qd: step / self.dt_secs,
+        }
+    }
+
+    fn end_secs(&self) -> f64 {
+        self.start_secs + self.dt_secs * (self.path_q.len().saturating_sub(1)) as f64
+    }
+}
+
+fn tick_nanos(k: u64, dt_nanos: u64) -> u64 {
+    k * dt_nanos
+}
+
+fn log_err(e: graspcue_log::LogError) -> RecordError {
+    RecordError::Log(e.to_string())
+}
+
+/// Settling time after the post-grasp motion ends, s.
+const SETTLE_SECS: f64 = 0.2;
+
+/// Run one trial, writing every tick into `log`. `stop` is polled every tick (Ctrl-C): when
+/// set, the trial ends as [`Outcome::Interrupted`] and the log stays valid.
+pub fn run_trial(
+    input: &TrialInput<'_>,
+    log: &mut TrialLog,
+    stop: &AtomicBool,
+) -> Result<TrialResult, RecordError> {
+    let scenario = input.scenario;
+    let plan = input.plan;
+    let setup = &scenario.trial;
+    let p = setup.params;
+    let dt = p.dt_secs;
+    let dt_nanos = (dt * 1e9).round() as u64;
+    let tf_every = ((scenario.trial.log.tf_period_secs / dt).round() as u64).max(1);
+    let series_every = ((scenario.trial.log.series_period_secs / dt).round() as u64).max(1);
+    let task = scenario.task.as_ref().ok_or_else(|| {
+        RecordError::Scene(format!(
+            "{}: a trial needs a [task] (the post-grasp motion)",
+            scenario.path.display()
+        ))
+    })?;
+    let object_name = scenario.scene.objects[task.object].name.clone();
+    let world_from_object_rest = scenario.scene.objects[task.object].world_from_com;
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut slave = ArmState::at_rest(scenario.q_start);
+    let mut jac_s = Jacobian::zeros();
+    fk(&model, &mut data, &slave.q);
+    let world_from_start = data.world_from(FrameId::Tcp).to_isometry();
+    let mut master = match setup.master {
+        MasterKind::Panda {
+            tracking,
+            joint_damping_nm_s_per_rad,
+        } => Master::Panda {
+            state: ArmState::at_rest(scenario.q_start),
+            data: Data::new(&model),
+            jac: Jacobian::zeros(),
+            tracking,
+            damping: joint_damping_nm_s_per_rad,
+        },
+        MasterKind::Impedance { device, coupling } => Master::Impedance {
+            state: DeviceState::home(),
+            map: WorkspaceMap {
+                world_from_home: world_from_start,
+                scale: device.workspace_scale,
+            },
+            device,
+            coupling,
+        },
+    };
+    let guidance = guidance(scenario, plan);
+    let (targets, first) = operator_targets(scenario, plan, &world_from_start);
+    if targets.is_empty() {
+        return Err(RecordError::Scene(format!(
+            "{}: the pool has no candidate on {object_name:?}",
+            scenario.path.display()
+        )));
+    }
+    let mut operator = Operator::new(setup.operator, targets, first, world_from_start, dt);
+    let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
+    rng.set_stream(1);
+    let mut memory = CueMemory::default();
+    let mut felt_force = nalgebra::Vector3::zeros();
+    let mut opening = p.open_width_m;
+    let mut phase = Phase::Reach;
+    let mut slave_tau = JointVector::zeros();
+    let mut time_to_grasp = None;
+    let mut grasp: Option<GraspChoice> = None;
+    let mut hand_path_m = 0.0;
+    let mut last_hand = world_from_start.translation.vector;
+    let mut world_from_object = world_from_object_rest;
+    let mut hold: Option<PoseReference> = None;
+
+    // Offline costs of the pool on /cost, and the start event.
+    for (i, e) in plan.evaluations.iter().enumerate() {
+        if let Some(e) = e {
+            log.cost(
+                0,
+                Some(i),
+                e.cost_h,
+                &e.gradient_object,
+                &e.gradient_base,
+                &e.nearest_seed_distance_m,
+            )
+            .map_err(log_err)?;
+        }
+    }
+    log.event(
+        0,
+        TrialEvent::KIND_START,
+        format!(
+            "policy {} master {} target {}",
+            input.policy.id,
+            setup.master.as_str(),
+            operator.target_index().unwrap_or(0)
+        ),
+        0.0,
+    )
+    .map_err(log_err)?;
+    log.flush().map_err(log_err)?;
+
+    let mut k: u64 = 0;
+    let outcome = loop {
+        let t = k as f64 * dt;
+        let stamp = tick_nanos(k, dt_nanos);
+        if stop.load(Ordering::Relaxed) {
+            break Outcome::Interrupted;
+        }
+        // Kinematics of the slave (and the Panda master) at the start of the tick.
+        fk(&model, &mut data, &slave.q);
+        frame_jacobian_into(&data, FrameId::Tcp, &mut jac_s);
+        let world_from_tcp = data.world_from(FrameId::Tcp).to_isometry();
+        let slave_twist: Vector6 = jac_s * slave.qd;
+        if let Master::Panda {
+            state,
+            data: dm,
+            jac,
+            ..
+        } = &mut master
+        {
+            fk(&model, dm, &state.q);
+            frame_jacobian_into(dm, FrameId::Tcp, jac);
+        }
+        let in_reach = matches!(phase, Phase::Reach);
+        if in_reach && t >= p.timeout_secs {
+            break Outcome::Timeout;
+        }
+        // The cue, from the arm it acts on.
+        let cue = {
+            let (q, qd, hand, jac) = match &master {
+                Master::Panda {
+                    state,
+                    data: dm,
+                    jac,
+                    ..
+                } => (
+                    state.q,
+                    state.qd,
+                    dm.world_from(FrameId::Tcp).to_isometry(),
+                    *jac,
+                ),
+                Master::Impedance { .. } => (slave.q, slave.qd, world_from_tcp, jac_s),
+            };
+            let policy = if in_reach {
+                input.policy
+            } else {
+                Policy {
+                    id: input.policy.id,
+                    law: graspcue_model::teleop::cue::CueLaw::None,
+                }
+            };
+            compute_cue(
+                &model,
+                &policy,
+                &guidance,
+                &mut memory,
+                &CueInput {
+                    q: &q,
+                    qd: &qd,
+                    world_from_hand: &hand,
+                    jac_tcp: &jac,
+                },
+            )
+        };
+        // The operator.
+        let (reference, decision) = match (&phase, hold) {
+            (Phase::Reach, _) => operator.step(
+                Percept {
+                    time_secs: t,
+                    world_from_hand: world_from_tcp,
+                    hand_twist: slave_twist,
+                    cue_force_n: felt_force,
+                },
+                dt,
+                &mut rng,
+            ),
+            (_, Some(h)) => (h, Decision::Continue),
+            (_, None) => (PoseReference::at_rest(world_from_tcp), Decision::Continue),
+        };
+        let noise = operator.motor_noise(dt, &mut rng);
+        // Log the state at t_k and what was computed from it.
+        let master_sample_pose;
+        let master_sample_twist;
+        let informative = cue.torques_nm;
+        let master_sample = match &master {
+            Master::Panda { state, .. } => MasterSample::Panda {
+                q: &state.q,
+                qd: &state.qd,
+                informative_nm: &informative,
+            },
+            Master::Impedance { state, .. } => {
+                let r = state.rotation.scaled_axis();
+                master_sample_pose = Vector6::new(
+                    state.position_m.x,
+                    state.position_m.y,
+                    state.position_m.z,
+                    r.x,
+                    r.y,
+                    r.z,
+                );
+                master_sample_twist = state.twist();
+                MasterSample::Impedance {
+                    pose: &master_sample_pose,
+                    twist: &master_sample_twist,
+                    cue_wrench: &cue.wrench,
+                }
+            }
+        };
+        log.joint_states(
+            stamp,
+            master_sample,
+            &slave.q,
+            &slave.qd,
+            &slave_tau,
+            opening,
+        )
+        .map_err(log_err)?;
+        if in_reach {
+            log.cue(stamp, &cue, &world_from_tcp, k % series_every == 0)
+                .map_err(log_err)?;
+            log.intent(
+                stamp,
+                operator.target_index(),
+                operator.stage().as_str(),
+                &reference.world_from_ref,
+                operator.retargets(),
+            )
+            .map_err(log_err)?;
+        }
+        if let Phase::PostGrasp(pg) = &phase {
+            world_from_object = world_from_tcp * pg.tcp_from_com;
+        }
+        if k % tf_every == 0 {
+            let master_q = match &master {
+                Master::Panda { state, .. } => Some(state.q),
+                Master::Impedance { .. } => None,
+            };
+            let target = operator
+                .target_index()
+                .and_then(|i| target_of(scenario, plan, i))
+                .map(|(pose, _)| pose);
+            log.tf(
+                stamp,
+                &slave.q,
+                opening,
+                master_q.as_ref(),
+                (&object_name, &world_from_object),
+                target.as_ref(),
+            )
+            .map_err(log_err)?;
+        }
+        match decision {
+            Decision::Retarget { from, to, reason } => {
+                log.event(
+                    stamp,
+                    TrialEvent::KIND_RETARGET,
+                    format!("{from} -> {to} ({reason:?})"),
+                    to as f64,
+                )
+                .map_err(log_err)?;
+            }
+            Decision::Grasp { index } => {
+                time_to_grasp = Some(t);
+                hold = Some(PoseReference::at_rest(reference.world_from_ref));
+                let target_opening_m = target_of(scenario, plan, index)
+                    .map_or(opening, |(_, w)| w)
+                    .min(opening);
+                log.event(
+                    stamp,
+                    TrialEvent::KIND_GRASP,
+                    format!("candidate {index}"),
+                    index as f64,
+                )
+                .map_err(log_err)?;
+                log.flush().map_err(log_err)?;
+                phase = Phase::Closing {
+                    index,
+                    target_opening_m,
+                };
+            }
+            Decision::Continue => {}
+        }
+        if in_reach {
+            hand_path_m += (world_from_tcp.translation.vector - last_hand).norm();
+            last_hand = world_from_tcp.translation.vector;
+        }
+
+        // Dynamics: the master under the hand and the cue, the slave under the coupling (or
+        // the post-grasp tracking).
+        let post = matches!(phase, Phase::PostGrasp(_));
+        let master_holds = !post;
+        match &mut master {
+            Master::Panda {
+                state,
+                data: dm,
+                jac,
+                tracking,
+                damping,
+            } => {
+                if master_holds {
+                    let tcp_m = dm.world_from(FrameId::Tcp).to_isometry();
+                    let twist_m: Vector6 = *jac * state.qd;
+                    let w = hand_wrench(operator.params(), &reference, &tcp_m, &twist_m) + noise;
+                    panda_master_step(
+                        &model,
+                        dm,
+                        state,
+                        jac,
+                        &cue.torques_nm,
+                        &w,
+                        operator.params().hand_mass_kg,
+                        *damping,
+                        dt,
+                    )?;
+                }
+                if !post {
+                    slave_tau = track_joints_step(
+                        &model,
+                        &mut data,
+                        &mut slave,
+                        state,
+                        &JointVector::zeros(),
+                        tracking,
+                        dt,
+                    )?;
+                }
+            }
+            Master::Impedance {
+                state,
+                map,
+                device,
+                coupling,
+            } => {
+                let target = map.world_from_device_target(&state.pose());
+                let f_s = coupling_wrench(
+                    coupling,
+                    &target,
+                    &map.world_twist(&state.twist()),
+                    &world_from_tcp,
+                    &slave_twist,
+                );
+                if master_holds {
+                    let reference_device = PoseReference {
+                        world_from_ref: map.device_from_world(&reference.world_from_ref),
+                        velocity: map.device_twist(&reference.velocity),
+                        acceleration: map.device_twist(&reference.acceleration),
+                    };
+                    let w = hand_wrench(
+                        operator.params(),
+                        &reference_device,
+                        &state.pose(),
+                        &state.twist(),
+                    ) + noise;
+                    impedance_device_step(
+                        device,
+                        state,
+                        &w,
+                        &(-f_s),
+                        &cue.wrench,
+                        operator.params().hand_mass_kg,
+                        dt,
+                    );
+                }
+                if !post {
+                    slave_tau = cartesian_slave_step(
+                        &model,
+                        &mut data,
+                        &mut slave,
+                        &jac_s,
+                        &f_s,
+                        &scenario.q_start,
+                        coupling,
+                        dt,
+                    )?;
+                }
+            }
+        }
+        felt_force = cue.wrench.fixed_rows::<3>(0).into_owned();
+
+        // Phase logic after the step.
+        let t_next = t + dt;
+        match &mut phase {
+            Phase::Reach => {}
+            Phase::Closing {
+                index,
+                target_opening_m,
+            } => {
+                opening = (opening - p.gripper_speed_m_per_s * dt).max(*target_opening_m);
+                if opening <= *target_opening_m + 1e-12 {
+                    let index = *index;
+                    fk(&model, &mut data, &slave.q);
+                    let world_from_hand = data.world_from(FrameId::Tcp).to_isometry();
+                    let com_from_grasp = world_from_object_rest.inverse() * world_from_hand;
+                    let eval = graspcue_model::evaluate::evaluate_grasp(
+                        &model,
+                        &mut data,
+                        &scenario.scene,
+                        &graspcue_model::evaluate::TaskMotion {
+                            object: task.object,
+                            trajectory: &task.trajectory,
+                            dt_secs: task.dt_secs,
+                        },
+                        &com_from_grasp,
+                        opening,
+                        &scenario.cost,
+                        &slave.q,
+                    )
+                    .map_err(|e| RecordError::Scene(e.to_string()))?;
+                    let stamp_next = tick_nanos(k + 1, dt_nanos);
+                    log.cost(
+                        stamp_next,
+                        None,
+                        eval.cost.total,
+                        &eval.cost.gradient_object,
+                        &eval.cost.gradient_base,
+                        &eval.cost.nearest_seed_distance_m,
+                    )
+                    .map_err(log_err)?;
+                    let (offline, class) = target_class(scenario, plan, index)?;
+                    grasp = Some(GraspChoice {
+                        rank: (index < plan.candidates.len()).then_some(index),
+                        object: object_name.clone(),
+                        class,
+                        cost_h: offline,
+                        actual_cost_h: eval.cost.total,
+                    });
+                    if !eval.path.reachable() {
+                        log.event(
+                            stamp_next,
+                            TrialEvent::KIND_IK_FAILURE,
+                            format!("{:?}", eval.path.issues.first()),
+                            t_next,
+                        )
+                        .map_err(log_err)?;
+                        k += 1;
+                        break Outcome::IkFailure;
+                    }
+                    phase = Phase::PostGrasp(PostGrasp {
+                        start_secs: t_next,
+                        dt_secs: task.dt_secs,
+                        path_q: eval.path.q,
+                        tcp_from_com: com_from_grasp.inverse(),
+                        checker: ContactChecker::new(
+                            &model,
+                            &scenario.scene,
+                            Some(&scenario.scene.objects[task.object]),
+                            opening,
+                        ),
+                        nearest_m: vec![f64::INFINITY; scenario.scene.obstacles.len()],
+                        next_check_secs: t_next,
+                        checks: 0,
+                    });
+                    log.flush().map_err(log_err)?;
+                }
+            }
+            Phase::PostGrasp(pg) => {
+                let tau = t_next - pg.start_secs;
+                let desired = pg.desired(tau);
+                slave_tau = track_joints_step(
+                    &model,
+                    &mut data,
+                    &mut slave,
+                    &desired,
+                    &JointVector::zeros(),
+                    &JointTracking::default(),
+                    dt,
+                )?;
+                if t_next + 1e-12 >= pg.next_check_secs {
+                    pg.next_check_secs += p.contact_check_period_secs;
+                    fk(&model, &mut data, &slave.q);
+                    let com = data.world_from(FrameId::Tcp).to_isometry() * pg.tcp_from_com;
+                    let hit = pg.checker.check(
+                        &model,
+                        &mut data,
+                        &slave.q,
+                        &com,
+                        pg.checks,
+                        t_next,
+                        &mut pg.nearest_m,
+                    );
+                    pg.checks += 1;
+                    if let Some(c) = hit {
+                        let stamp_next = tick_nanos(k + 1, dt_nanos);
+                        log.event(
+                            stamp_next,
+                            TrialEvent::KIND_COLLISION,
+                            format!("{} with {} (depth {:.4} m)", c.link, c.obstacle, c.depth_m),
+                            t_next,
+                        )
+                        .map_err(log_err)?;
+                        k += 1;
+                        break Outcome::Collision(c);
+                    }
+                }
+                if t_next >= pg.end_secs() + SETTLE_SECS {
+                    k += 1;
+                    break Outcome::Success;
+                }
+            }
+        }
+        k += 1;
+    };
+    let end_stamp = tick_nanos(k, dt_nanos);
+    match &outcome {
+        Outcome::Success => log
+            .event(
+                end_stamp,
+                TrialEvent::KIND_SUCCESS,
+                String::new(),
+                k as f64 * dt,
+            )
+            .map_err(log_err)?,
+        Outcome::Timeout => log
+            .event(
+                end_stamp,
+                TrialEvent::KIND_TIMEOUT,
+                String::new(),
+                k as f64 * dt,
+            )
+            .map_err(log_err)?,
+        _ => {}
+    }
+    log.event(
+        end_stamp,
+        TrialEvent::KIND_END,
+        outcome.as_str().to_string(),
+        k as f64 * dt,
+    )
+    .map_err(log_err)?;
+    Ok(TrialResult {
+        outcome,
+        time_to_grasp_secs: time_to_grasp,
+        sim_secs: k as f64 * dt,
+        grasp,
+        retargets: operator.retargets(),
+        hand_path_m,
+        ticks: k,
+    })
+}
+
+/// The log layout of a master.
+pub fn master_layout(kind: &MasterKind) -> MasterLayout {
+    match kind {
+        MasterKind::Panda { .. } => MasterLayout::Panda {
+            world_from_base: master_base(),
+        },
+        MasterKind::Impedance { .. } => MasterLayout::Impedance,
+    }
+}
+
+/// The policy's parameters as metadata entries (`policy.<name>`).
+pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
+    use graspcue_model::teleop::cue::CueLaw;
+    match &policy.law {
+        CueLaw::None => Vec::new(),
+        CueLaw::Hg2(h) => [
+            ("kp_nm_per_rad", h.kp_nm_per_rad),
+            ("kv_nm_s_per_rad", h.kv_nm_s_per_rad),
+            ("kr_nm", h.kr_nm),
+            ("d_r_m", h.d_r_m),
+            ("d1_m", h.d1_m),
+            ("d2_m", h.d2_m),
+            ("sigma_per_m2", h.sigma_per_m2),
+            ("switch_margin_m", h.switch_margin_m),
+            ("rotation_weight_m_per_rad", h.rotation_weight_m_per_rad),
+        ]
+        .iter()
+        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
+        .collect(),
+    }
+}
+
+/// Plan, then record one trial into `out`: the grasp plan of the scenario with `seed` (camera
+/// noise: stream 0 of the seed; the operator: stream 1), the trial, the finished log.
+pub fn record_trial(
+    scenario: &Scenario,
+    scenario_path: &Path,
+    policy: Policy,
+    seed: u64,
+    out: &Path,
+    stop: &AtomicBool,
+) -> Result<(TrialResult, WriteSummary), RecordError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let plan = crate::grasps::plan_grasps(scenario, &mut rng)?;
+    let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
+    // The loop writes /tf from its first tick (fingers open); the planning-time frames would
+    // duplicate t = 0 with the fingers half closed.
+    header.transforms = None;
+    header.run.policy = policy.id.to_string();
+    header.run.extra.insert("command".into(), "record".into());
+    header
+        .run
+        .extra
+        .insert("master".into(), scenario.trial.master.as_str().into());
+    for (k, v) in policy_metadata(&policy) {
+        header.run.extra.insert(k, v);
+    }
+    let mut log = TrialLog::create(
+        out,
+        &WriterOptions::default(),
+        &header,
+        master_layout(&scenario.trial.master),
+        policy.id.as_str(),
+    )
+    .map_err(log_err)?;
+    let result = run_trial(
+        &TrialInput {
+            scenario,
+            plan: &plan,
+            policy,
+            seed,
+        },
+        &mut log,
+        stop,
+    )?;
+    let summary = log.finish().map_err(log_err)?;
+    Ok((result, summary))
+}
+
+impl TrialResult {
+    /// The `graspcue record` report of this result.
+    pub fn report(
+        &self,
+        scenario: &Scenario,
+        policy: &Policy,
+        seed: u64,
+        log: &Path,
+    ) -> graspcue_log::trial_report::TrialReport {
+        use graspcue_log::trial_report::{CollisionSummary, GraspSummary, TrialReport};
+        TrialReport {
+            scenario: scenario.file.name.clone(),
+            policy: policy.id.to_string(),
+            master: scenario.trial.master.as_str().to_string(),
+            seed,
+            outcome: self.outcome.as_str().to_string(),
+            time_to_grasp_secs: self.time_to_grasp_secs,
+            sim_secs: self.sim_secs,
+            grasp: self.grasp.as_ref().map(|g| GraspSummary {
+                rank: g.rank,
+                object: g.object.clone(),
+                class: g.class.as_str().to_string(),
+                cost_h: g.cost_h,
+                actual_cost_h: g.actual_cost_h,
+            }),
+            collision: match &self.outcome {
+                Outcome::Collision(c) => Some(CollisionSummary {
+                    link: c.link.clone(),
+                    obstacle: c.obstacle.clone(),
+                    time_secs: c.time_secs,
+                }),
+                _ => None,
+            },
+            retargets: self.retargets,
+            hand_path_m: self.hand_path_m,
+            log: log.display().to_string(),
+        }
+    }
+}
