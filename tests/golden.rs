@@ -13,27 +13,8 @@ fn golden(name: &str) -> String {
         .to_string()
 }
 
-#[test]
-fn golden_grasp_log_verifies_and_replays_identically() {
-    let path = golden("task2-grasps.mcap");
-    let (code, out, err) = graspcue(&["verify", &path]);
-    assert_eq!(code, 0, "the golden log no longer verifies:\n{out}{err}");
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("golden");
-    std::fs::create_dir_all(&dir).unwrap();
-    let fresh = dir.join("task2-grasps.mcap");
-    let (code, _, err) = graspcue(&[
-        "grasps",
-        "--scenario",
-        &scenario_path("task2.toml"),
-        "--seed",
-        "1",
-        "--out",
-        fresh.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let (_, want, _) = graspcue(&["dump", &path]);
-    let (_, got, _) = graspcue(&["dump", fresh.to_str().unwrap()]);
-    // The run metadata carries nothing time-dependent, so the dumps match line for line.
+/// Compare two canonical dumps line by line, naming the first difference.
+fn same_dump(want: &str, got: &str) {
     for (i, (w, g)) in want.lines().zip(got.lines()).enumerate() {
         if w != g {
             let at = w
@@ -52,4 +33,76 @@ fn golden_grasp_log_verifies_and_replays_identically() {
         }
     }
     assert_eq!(want.lines().count(), got.lines().count());
+}
+
+/// `graspcue dump`, which must succeed (exit 0: the file is intact) and print something.
+fn dump(path: &str) -> String {
+    let (code, out, err) = graspcue(&["dump", path]);
+    assert_eq!(code, 0, "dump {path}: {err}");
+    assert!(out.lines().count() > 10, "dump {path} is nearly empty");
+    out
+}
+
+fn fresh(name: &str) -> String {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("golden");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name).display().to_string()
+}
+
+#[test]
+fn golden_grasp_log_verifies_and_replays_identically() {
+    let path = golden("task2-grasps.mcap");
+    let (code, out, err) = graspcue(&["verify", &path]);
+    assert_eq!(code, 0, "the golden log no longer verifies:\n{out}{err}");
+    let fresh = fresh("task2-grasps.mcap");
+    let (code, _, err) = graspcue(&[
+        "grasps",
+        "--scenario",
+        &scenario_path("task2.toml"),
+        "--seed",
+        "1",
+        "--out",
+        &fresh,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // The run metadata carries nothing time-dependent, so the dumps match line for line.
+    same_dump(&dump(&path), &dump(&fresh));
+}
+
+/// A golden trial: it verifies, and recording it again gives the same dump and report.
+fn golden_trial(file: &str, scenario: &str, policy: &str, seed: &str) -> String {
+    let path = golden(file);
+    let (code, out, err) = graspcue(&["verify", &path]);
+    assert_eq!(code, 0, "the golden trial no longer verifies:\n{out}{err}");
+    let again = fresh(file);
+    let (code, report, err) = graspcue(&[
+        "record",
+        "--scenario",
+        &scenario_path(scenario),
+        "--policy",
+        policy,
+        "--seed",
+        seed,
+        "--out",
+        &again,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    same_dump(&dump(&path), &dump(&again));
+    // The report without the log's path (which differs).
+    let mut v: serde_json::Value = serde_json::from_str(&report).unwrap();
+    v["log"] = serde_json::Value::Null;
+    serde_json::to_string_pretty(&v).unwrap()
+}
+
+#[test]
+fn golden_task1_hg2_trial_replays_identically() {
+    let report = golden_trial("task1-p7-seed16.mcap", "task1.toml", "P7", "16");
+    insta::assert_snapshot!("golden_task1_p7_seed16_report", report);
+}
+
+#[test]
+fn golden_task2_no_cue_trial_replays_identically() {
+    let report = golden_trial("task2-p1-seed2.mcap", "task2.toml", "P1", "2");
+    insta::assert_snapshot!("golden_task2_p1_seed2_report", report);
 }

@@ -48,8 +48,9 @@
 //! retarget_dwell_secs = 0.3           # ... for this long
 //! retarget_min_cosine = 0.0           # the new target lies within acos(this) of the cue
 //! max_retargets = 8
-//! commit_distance_m = 0.01            # no re-targeting this close to the target
+//! commit_distance_m = 0.02            # no re-targeting this close to the target
 //! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
+//! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //!
 //! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
 //! kp_nm_per_rad = 4.0
@@ -167,6 +168,7 @@ section! {
         max_retargets: u32 => non_negative_one,
         commit_distance_m: f64 => non_negative_one,
         settle_speed_m_per_s: f64 => positive_one,
+        correction_gain: f64 => positive_one,
     } extra {
         /// A `[[grasps]]` name: the first target is the pool candidate nearest it.
         intuitive_grasp: Option<String>,

@@ -1,13 +1,14 @@
 //! The trial log: the grasp log's latched header (URDF, frames, scene, cloud, pool and ranking,
 //! metadata, the scenario attached), then the teleop loop tick by tick.
 //!
-//! Per tick (every tick of every phase): `/master/joint_states` (the Panda master's joints,
-//! `effort` = informative torques; for the impedance device six axes `device_x` ...
-//! `device_rz` with position = translation and rotation vector, velocity = twist, effort = the
-//! cue wrench) and `/slave/joint_states` (seven joints and the two fingers, `effort` = applied
-//! torques). During the reach phase also `/cue`, `/cue/wrench` (the shaped cue at the hand, in
-//! the TCP frame) and `/operator/intent`. At the log rates of the scenario's `[log]`: `/tf`
-//! (both arms, the object, the target grasp) and `/series/*`. `/cost` and `/trial/events` when
+//! Every tick: `/slave/joint_states` (seven joints and the two fingers, `effort` = applied
+//! torques) and, until the autonomous post-grasp motion (when the master stands still),
+//! `/master/joint_states` (the Panda master's joints, `effort` = informative torques; for the
+//! impedance device six axes `device_x` ... `device_rz` with position = translation and
+//! rotation vector, velocity = twist, effort = the cue wrench). Every tick of the reach phase:
+//! `/cue` and `/cue/wrench` (the shaped cue at the hand, in the TCP frame). At the log rates of
+//! the scenario's `[log]`: `/tf` (both arms, the object, the target grasp), and during the
+//! reach `/operator/intent` and `/series/*`. `/cost` and `/trial/events` when
 //! they happen. Messages are reused between ticks, so the per-tick cost is the encoding.
 
 use std::path::Path;
@@ -200,11 +201,11 @@ impl TrialLog {
         })
     }
 
-    /// Both arms' joint states.
+    /// The slave's joint states, and the master's when given.
     pub fn joint_states(
         &mut self,
         stamp_nanos: u64,
-        master: MasterSample<'_>,
+        master: Option<MasterSample<'_>>,
         slave_q: &JointVector,
         slave_qd: &JointVector,
         slave_tau: &JointVector,
@@ -213,27 +214,30 @@ impl TrialLog {
         let js = &mut self.master_js;
         js.header.stamp = crate::msgs::Time::from_nanos(stamp_nanos);
         match master {
-            MasterSample::Panda {
+            None => {}
+            Some(MasterSample::Panda {
                 q,
                 qd,
                 informative_nm,
-            } => {
+            }) => {
                 js.position.copy_from_slice(q.as_slice());
                 js.velocity.copy_from_slice(qd.as_slice());
                 js.effort.copy_from_slice(informative_nm.as_slice());
             }
-            MasterSample::Impedance {
+            Some(MasterSample::Impedance {
                 pose,
                 twist,
                 cue_wrench,
-            } => {
+            }) => {
                 js.position.copy_from_slice(pose.as_slice());
                 js.velocity.copy_from_slice(twist.as_slice());
                 js.effort.copy_from_slice(cue_wrench.as_slice());
             }
         }
-        self.w
-            .write(&topics::MASTER_JOINT_STATES, stamp_nanos, &self.master_js)?;
+        if master.is_some() {
+            self.w
+                .write(&topics::MASTER_JOINT_STATES, stamp_nanos, &self.master_js)?;
+        }
         let js = &mut self.slave_js;
         js.header.stamp = crate::msgs::Time::from_nanos(stamp_nanos);
         js.position[..7].copy_from_slice(slave_q.as_slice());

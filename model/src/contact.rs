@@ -133,6 +133,7 @@ impl ContactChecker {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     /// Check one configuration `q` with the object at `world_from_com`: the deepest contact
     /// (tagged `sample`, `time_secs`), and each obstacle's smallest distance folded into
     /// `nearest_m` (same order as `Scene::obstacles`).

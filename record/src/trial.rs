@@ -84,6 +84,8 @@ pub struct GraspChoice {
     /// `H` of the grasp actually made (`^c x_g` from the hand pose, path from the slave's
     /// configuration).
     pub actual_cost_h: f64,
+    /// The grasp as made, `^c x_g = (^r x_c)⁻¹ ^r x_e` when the fingers closed.
+    pub com_from_grasp: Isometry3<f64>,
 }
 
 /// What a trial produced.
@@ -236,11 +238,12 @@ fn target_class(
     Ok((h, classes.last().copied().unwrap_or(GraspClass::Unknown)))
 }
 
-/// The master's state.
+/// The master's state (one per trial; the size difference of the variants does not matter).
+#[allow(clippy::large_enum_variant)]
 enum Master {
     Panda {
         state: ArmState,
-        data: Data,
+        data: Box<Data>,
         jac: Jacobian,
         tracking: JointTracking,
         damping: f64,
@@ -338,7 +341,7 @@ pub fn run_trial(
             joint_damping_nm_s_per_rad,
         } => Master::Panda {
             state: ArmState::at_rest(scenario.q_start),
-            data: Data::new(&model),
+            data: Box::new(Data::new(&model)),
             jac: Jacobian::zeros(),
             tracking,
             damping: joint_damping_nm_s_per_rad,
@@ -404,6 +407,7 @@ pub fn run_trial(
     .map_err(log_err)?;
     log.flush().map_err(log_err)?;
 
+    let mut logged_master_q: Option<JointVector> = None;
     let mut k: u64 = 0;
     let outcome = loop {
         let t = k as f64 * dt;
@@ -511,9 +515,15 @@ pub fn run_trial(
                 }
             }
         };
+        // The master is frozen during the autonomous post-grasp motion: its states are not
+        // repeated there.
+        let master_moves = !matches!(phase, Phase::PostGrasp(_));
+        if let (true, Master::Panda { state, .. }) = (master_moves, &master) {
+            logged_master_q = Some(state.q);
+        }
         log.joint_states(
             stamp,
-            master_sample,
+            master_moves.then_some(master_sample),
             &slave.q,
             &slave.qd,
             &slave_tau,
@@ -521,25 +531,27 @@ pub fn run_trial(
         )
         .map_err(log_err)?;
         if in_reach {
-            log.cue(stamp, &cue, &world_from_tcp, k % series_every == 0)
+            let series_tick = k.is_multiple_of(series_every);
+            log.cue(stamp, &cue, &world_from_tcp, series_tick)
                 .map_err(log_err)?;
-            log.intent(
-                stamp,
-                operator.target_index(),
-                operator.stage().as_str(),
-                &reference.world_from_ref,
-                operator.retargets(),
-            )
-            .map_err(log_err)?;
+            if series_tick {
+                log.intent(
+                    stamp,
+                    operator.target_index(),
+                    operator.stage().as_str(),
+                    &reference.world_from_ref,
+                    operator.retargets(),
+                )
+                .map_err(log_err)?;
+            }
         }
         if let Phase::PostGrasp(pg) = &phase {
             world_from_object = world_from_tcp * pg.tcp_from_com;
         }
-        if k % tf_every == 0 {
-            let master_q = match &master {
-                Master::Panda { state, .. } => Some(state.q),
-                Master::Impedance { .. } => None,
-            };
+        if k.is_multiple_of(tf_every) {
+            // The master's frames as its joint states last said (it is not logged, and stands
+            // still, after the grasp).
+            let master_q = logged_master_q;
             let target = operator
                 .target_index()
                 .and_then(|i| target_of(scenario, plan, i))
@@ -728,6 +740,7 @@ pub fn run_trial(
                         class,
                         cost_h: offline,
                         actual_cost_h: eval.cost.total,
+                        com_from_grasp,
                     });
                     if !eval.path.reachable() {
                         log.event(

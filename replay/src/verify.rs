@@ -235,14 +235,20 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
             None if slave_states.is_empty() => Some(start.clone()),
             None => None,
         };
-        let master_expect = master_states.get(&time).and_then(joints).map(|(q, _)| {
-            let opening = slave_states
-                .get(&time)
-                .and_then(joints)
-                .map(|(_, o)| o)
-                .unwrap_or(model.finger_opening_m);
-            robot_transforms(&model, &q, opening, time)
-        });
+        // The master is not logged while it stands still (post-grasp): its last state holds.
+        let master_expect = master_states
+            .range(..=time)
+            .next_back()
+            .map(|(_, js)| js)
+            .and_then(joints)
+            .map(|(q, _)| {
+                let opening = slave_states
+                    .get(&time)
+                    .and_then(joints)
+                    .map(|(_, o)| o)
+                    .unwrap_or(model.finger_opening_m);
+                robot_transforms(&model, &q, opening, time)
+            });
         for t in &m.transforms {
             let (expect, child) = match t.child_frame_id.strip_prefix(MASTER_FRAME_PREFIX) {
                 Some(child) => (master_expect.as_ref(), child),

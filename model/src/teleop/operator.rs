@@ -17,13 +17,15 @@
 //! - **Re-targeting**: when the perceived cue force pushes against the direction to the target
 //!   or sideways by more than a threshold, continuously for a dwell time, the operator takes the
 //!   candidate the cue points to (within `acos(retarget_min_cosine)` of the force, the one
-//!   nearest where the force would carry the hand against its stiffness), and marks a target
-//!   that repelled as rejected.
+//!   nearest the force's line through the hand); a target the cue steered them away from is
+//!   not taken again.
 //!   Within `commit_distance_m` of the target the operator no longer re-targets.
 //! - **Corrections** are planned once the seen hand has settled (slower than
 //!   `settle_speed_m_per_s`), so the lag of a moving hand is not mistaken for an error.
 //! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
-//!   up to the finger-swapped twin) and nearly still, the operator closes the gripper.
+//!   up to the finger-swapped twin) and nearly still, the operator closes the gripper; held
+//!   still off the target but within the tolerances of another candidate (a cue holding the
+//!   hand there), they grasp that one (SPEC: "within tolerance of a candidate").
 //!
 //! Everything random comes from the `rng` the caller passes (the trial's operator stream).
 
@@ -86,6 +88,9 @@ pub struct OperatorParams {
     pub commit_distance_m: f64,
     /// A correction is planned only once the seen hand moves slower than this, m/s.
     pub settle_speed_m_per_s: f64,
+    /// Fraction of the seen error a correction removes (below 1, corrections do not overshoot
+    /// through the reaction delay).
+    pub correction_gain: f64,
 }
 
 impl Default for OperatorParams {
@@ -114,8 +119,9 @@ impl Default for OperatorParams {
             retarget_dwell_secs: 0.3,
             retarget_min_cosine: 0.0,
             max_retargets: 8,
-            commit_distance_m: 0.01,
+            commit_distance_m: 0.02,
             settle_speed_m_per_s: 0.05,
+            correction_gain: 0.8,
         }
     }
 }
@@ -334,12 +340,13 @@ impl Operator {
     }
 
     /// Plan a submovement starting at the current reference, correcting by what the operator
-    /// sees: `goal = ref + (aim - hand)` plus end-point noise.
+    /// sees: `goal = ref + g (aim - hand)` (`g` = `correction_gain`) plus end-point noise.
     fn plan<R: Rng + ?Sized>(&mut self, time_secs: f64, seen: &Isometry3<f64>, rng: &mut R) {
         let aim = self.aim(self.stage, seen);
         let now = self.movement.at(time_secs).world_from_ref;
-        let shift = aim.translation.vector - seen.translation.vector;
-        let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis();
+        let gain = self.params.correction_gain;
+        let shift = (aim.translation.vector - seen.translation.vector) * gain;
+        let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis() * gain;
         let amplitude = shift.norm();
         let angle = turn.norm();
         let p = &self.params;
@@ -365,8 +372,8 @@ impl Operator {
     }
 
     /// The candidate the cue points to: among those within `acos(retarget_min_cosine)` of the
-    /// force's direction, the one nearest the point the force would carry the hand to against
-    /// its stiffness (`hand + F / K`, at least 2 cm along `F`).
+    /// force's direction, the one nearest the force's line through the hand (its distance from
+    /// the ray, plus `rotation_radius_m` per radian of rotation up to the finger-swapped twin).
     fn choose_new_target(
         &self,
         hand: &Vector3<f64>,
@@ -377,8 +384,7 @@ impl Operator {
         if f < 1e-12 {
             return None;
         }
-        let reach = (f / self.params.hand_stiffness_n_per_m.max(1e-9)).max(0.02);
-        let lead = hand + force * (reach / f);
+        let dir = force / f;
         let mut best: Option<(usize, f64)> = None;
         for (k, t) in self.targets.iter().enumerate() {
             if k == self.current || self.rejected[k] {
@@ -389,8 +395,9 @@ impl Operator {
             if n < 1e-9 {
                 continue;
             }
-            let cos = d.dot(force) / (n * f);
-            let miss = (t.world_from_grasp.translation.vector - lead).norm()
+            let along = d.dot(&dir);
+            let cos = along / n;
+            let miss = (d - dir * along).norm()
                 + self.params.rotation_radius_m
                     * super::cue::twin_angle(&t.world_from_grasp.rotation, hand_rotation);
             if cos >= self.params.retarget_min_cosine && best.is_none_or(|(_, b)| miss < b) {
@@ -459,11 +466,12 @@ impl Operator {
             self.refractory_until_secs = t + p.retarget_dwell_secs;
             if let Some(k) = self.choose_new_target(&hand, &seen.world_from_hand.rotation, &force) {
                 let reason = if along < -p.retarget_force_n {
-                    self.rejected[self.current] = true;
                     RetargetReason::Repelled
                 } else {
                     RetargetReason::PulledElsewhere
                 };
+                // The cue steered the operator away: they do not go back to this target.
+                self.rejected[self.current] = true;
                 let from = self.targets[self.current].index;
                 self.current = k;
                 self.retargets += 1;
@@ -495,19 +503,49 @@ impl Operator {
                     self.stage = Stage::Grasp;
                     self.plan(t, &seen.world_from_hand, rng);
                 }
-                Stage::Grasp if err_m < p.grasp_tolerance_m && err_rad < p.grasp_tolerance_rad => {
+                Stage::Grasp => {
                     let v = seen.hand_twist.fixed_rows::<3>(0).norm();
                     let w = seen.hand_twist.fixed_rows::<3>(3).norm();
-                    if v < p.still_speed_m_per_s && w < p.still_angular_speed_rad_per_s {
-                        decision = Decision::Grasp {
-                            index: self.targets[self.current].index,
-                        };
+                    let still = v < p.still_speed_m_per_s && w < p.still_angular_speed_rad_per_s;
+                    let on_target = err_m < p.grasp_tolerance_m && err_rad < p.grasp_tolerance_rad;
+                    match (still, on_target, self.graspable(&seen.world_from_hand)) {
+                        (true, true, _) => {
+                            decision = Decision::Grasp {
+                                index: self.targets[self.current].index,
+                            };
+                        }
+                        // Held off the target but on another candidate: grasp that one.
+                        (true, false, Some(k)) => {
+                            decision = Decision::Grasp {
+                                index: self.targets[k].index,
+                            };
+                        }
+                        (_, true, _) => {}
+                        _ => self.plan(t, &seen.world_from_hand, rng),
                     }
                 }
                 _ => self.plan(t, &seen.world_from_hand, rng),
             }
         }
         (self.movement.at(t), decision)
+    }
+
+    /// The nearest target (pose distance) within the grasp tolerances of the hand, rejected
+    /// ones aside.
+    fn graspable(&self, hand: &Isometry3<f64>) -> Option<usize> {
+        let p = &self.params;
+        self.targets
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !self.rejected[*k])
+            .filter_map(|(k, t)| {
+                let d = (t.world_from_grasp.translation.vector - hand.translation.vector).norm();
+                let a = super::cue::twin_angle(&t.world_from_grasp.rotation, &hand.rotation);
+                (d < p.grasp_tolerance_m && a < p.grasp_tolerance_rad)
+                    .then_some((k, d + p.rotation_radius_m * a))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
     }
 
     /// Advance the motor noise (Ornstein–Uhlenbeck, exact discretisation) and return it.

@@ -1,0 +1,144 @@
+//! The recorder's real-time factor: one 20 s Task II trial at 1 kHz (20,000 ticks) with full
+//! logging (joint states, cue, intent, /tf, series, zstd MCAP), on one core. Target: at least
+//! 200x real time for P7, i.e. a median of at most 100 ms per trial.
+//!
+//! The plan (cameras, LoCoMo pool, offline costs) and the log header are built once, outside
+//! the measured closure; each iteration creates the log (header included), runs the trial and
+//! finishes the log. The operator never grasps (`grasp_tolerance_m = 1e-9`), so every trial is
+//! the full reach phase to the 20 s timeout with the policy's cues on. `baseline/fk_20000`
+//! (one forward kinematics per simulated tick) is measured in the same run so the figures can
+//! be read as ratios.
+
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
+use graspcue_log::grasp_log::GraspLogInput;
+use graspcue_log::mcap_write::WriterOptions;
+use graspcue_log::scenario::Scenario;
+use graspcue_log::trial_log::TrialLog;
+use graspcue_model::panda::{fk, Data, JointVector, Model};
+use graspcue_model::teleop::cue::{Policy, PolicyId};
+use graspcue_record::grasps::{plan_grasps, GraspPlan};
+use graspcue_record::trial::{
+    master_layout, policy_metadata, run_trial, Outcome, TrialInput, TrialResult,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+const SCENARIO: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../datasets/scenarios/task2.toml"
+);
+const SEED: u64 = 7;
+const TRIAL_SECS: f64 = 20.0;
+
+/// The log header as `record_trial` builds it (record/src/trial.rs).
+fn header(
+    scenario: &Scenario,
+    path: &Path,
+    plan: &GraspPlan,
+    policy: &Policy,
+    seed: u64,
+) -> GraspLogInput {
+    let mut header = plan.log_input(scenario, path, seed, 0.0).unwrap();
+    header.transforms = None;
+    header.run.policy = policy.id.to_string();
+    header.run.extra.insert("command".into(), "record".into());
+    header
+        .run
+        .extra
+        .insert("master".into(), scenario.trial.master.as_str().into());
+    for (k, v) in policy_metadata(policy) {
+        header.run.extra.insert(k, v);
+    }
+    header
+}
+
+/// One trial into a fresh log at `out`, finished.
+fn trial(
+    scenario: &Scenario,
+    plan: &GraspPlan,
+    header: &GraspLogInput,
+    policy: Policy,
+    out: &Path,
+) -> (TrialResult, u64) {
+    let mut log = TrialLog::create(
+        out,
+        &WriterOptions::default(),
+        header,
+        master_layout(&scenario.trial.master),
+        policy.id.as_str(),
+    )
+    .unwrap();
+    let result = run_trial(
+        &TrialInput {
+            scenario,
+            plan,
+            policy,
+            seed: SEED,
+        },
+        &mut log,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let summary = log.finish().unwrap();
+    (result, summary.message_count)
+}
+
+fn bench(c: &mut Criterion) {
+    let path = PathBuf::from(SCENARIO);
+    let loaded = Scenario::load(&path).unwrap();
+    let plan = plan_grasps(&loaded, &mut ChaCha8Rng::seed_from_u64(SEED)).unwrap();
+    // A trial of exactly 20 s of sim time: the operator reaches but never grasps.
+    let mut scenario = loaded.clone();
+    scenario.trial.params.timeout_secs = TRIAL_SECS;
+    scenario.trial.operator.grasp_tolerance_m = 1e-9;
+    let ticks = (TRIAL_SECS / scenario.trial.params.dt_secs).round() as u64;
+    let out =
+        std::env::temp_dir().join(format!("graspcue-bench-trial-{}.mcap", std::process::id()));
+
+    let mut group = c.benchmark_group("trial");
+    // ~0.3 s per iteration: equal-sized samples, so the group takes measurement_time, not the
+    // linear mode's 55 iterations at the least.
+    group.sampling_mode(SamplingMode::Flat);
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(20));
+    for id in [PolicyId::P7, PolicyId::P1] {
+        let policy = scenario.trial.policy(id).unwrap();
+        let header = header(&scenario, &path, &plan, &policy, SEED);
+        // One run outside the measurement: the trial is the whole 20 s reach, fully logged.
+        let (result, messages) = trial(&scenario, &plan, &header, policy, &out);
+        assert_eq!(result.outcome, Outcome::Timeout, "{id}: {result:?}");
+        assert_eq!(result.sim_secs, TRIAL_SECS, "{id}: {result:?}");
+        assert_eq!(result.ticks, ticks, "{id}: {result:?}");
+        assert!(messages > 3 * ticks, "{id}: only {messages} messages");
+        let name = format!("{}_20s_full_logging", id.as_str().to_lowercase());
+        group.bench_function(name, |b| {
+            b.iter(|| trial(&scenario, &plan, black_box(&header), policy, &out).0)
+        });
+    }
+    group.finish();
+    let _ = std::fs::remove_file(&out);
+
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let q = scenario.q_start;
+    let mut group = c.benchmark_group("baseline");
+    group.sample_size(10);
+    group.bench_function("fk_20000", |b| {
+        b.iter(|| {
+            let mut q: JointVector = black_box(q);
+            for k in 0..ticks {
+                q[(k % 7) as usize] += 1e-6;
+                fk(&model, &mut data, &q);
+            }
+            data.world_from_frame[9].translation.x
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,254 @@
+//! The simulated teleop loop, end to end: behaviour over seeds (seed 000 §III), the shape of
+//! HG-2's informative torques (Fig. 7a/7c), determinism, and verify on every log it writes.
+
+mod common;
+use common::*;
+use graspcue_log::mcap_read::read_file;
+use graspcue_log::msgs::Cue as CueMsg;
+use graspcue_log::scenario::Scenario;
+use graspcue_log::topics;
+use graspcue_model::evaluate::GraspClass;
+use graspcue_model::teleop::cue::{zone_function, PolicyId};
+use graspcue_record::trial::{record_trial, Outcome, TrialResult};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
+
+fn out_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("trial");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(scenario: &Scenario, policy: PolicyId, seed: u64, out: &Path) -> TrialResult {
+    let policy = scenario.trial.policy(policy).unwrap();
+    record_trial(
+        scenario,
+        &scenario.path,
+        policy,
+        seed,
+        out,
+        &AtomicBool::new(false),
+    )
+    .unwrap()
+    .0
+}
+
+fn load(name: &str) -> Scenario {
+    Scenario::load(Path::new(&scenario_path(name))).unwrap()
+}
+
+/// Task II's bars in the object's CoM frame: the vertical bar's centre line is at x = -0.0232,
+/// the horizontal bar spans x from -0.008 to 0.092 (task2.toml).
+fn on_vertical_bar(r: &TrialResult) -> bool {
+    r.grasp
+        .as_ref()
+        .is_some_and(|g| g.com_from_grasp.translation.x < 0.0)
+}
+
+#[test]
+fn task2_without_cues_the_operator_grasps_the_horizontal_bar_and_collides() {
+    let scenario = load("task2.toml");
+    let mut collisions = 0;
+    let mut horizontal = 0;
+    for seed in SEEDS {
+        let out = out_dir().join(format!("t2-p1-{seed}.mcap"));
+        let r = run(&scenario, PolicyId::P1, seed, &out);
+        assert_eq!(r.retargets, 0, "no cue, no re-targeting");
+        if matches!(r.outcome, Outcome::Collision(_)) {
+            collisions += 1;
+        }
+        if r.grasp.is_some() && !on_vertical_bar(&r) {
+            horizontal += 1;
+        }
+    }
+    assert!(collisions >= 7, "{collisions} of 10 collide");
+    assert!(horizontal >= 7, "{horizontal} of 10 on the horizontal bar");
+}
+
+/// Checks on every `/cue` of a P7 log; returns (peak |tau|, |tau| at the grasp) when the trial
+/// grasped the cue's own target.
+fn check_hg2_cues(path: &Path, scenario: &Scenario) -> Option<(f64, f64)> {
+    let p = scenario.trial.hg2;
+    let log = read_file(path).unwrap();
+    assert!(log.damage.is_empty(), "{}", log.damage);
+    let cues: Vec<CueMsg> = log
+        .typed(&topics::CUE)
+        .into_iter()
+        .map(|(_, m)| m.unwrap())
+        .collect();
+    assert!(!cues.is_empty());
+    let norm = |c: &CueMsg| {
+        c.informative_torques_nm
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut peak: f64 = 0.0;
+    for (k, c) in cues.iter().enumerate() {
+        assert_eq!(c.policy, "P7");
+        // Eq. (11), recomputed from the logged d_e.
+        let (f, _) = zone_function(c.d_e_m, p.d1_m, p.d2_m, p.sigma_per_m2);
+        assert!((c.f - f).abs() < 1e-12, "tick {k}: f {} vs {f}", c.f);
+        match c.zone {
+            CueMsg::ZONE_OUTSIDE => {
+                assert!(c.d_e_m >= p.d2_m);
+                assert!(
+                    c.informative_torques_nm.iter().all(|t| *t == 0.0),
+                    "tick {k}: torque outside the zones"
+                );
+            }
+            CueMsg::ZONE_TRANSITION => assert!(c.d_e_m > p.d1_m && c.d_e_m < p.d2_m),
+            CueMsg::ZONE_GUIDED => assert!(c.d_e_m <= p.d1_m),
+            z => panic!("tick {k}: zone {z}"),
+        }
+        // The shaped cue is the raw one scaled by f.
+        for i in 0..6 {
+            assert!(
+                (c.cue_shaped[i] - c.f * c.cue_raw[i]).abs() <= 1e-9 * (1.0 + c.cue_raw[i].abs())
+            );
+        }
+        peak = peak.max(norm(c));
+        // Continuous through the transition zone: f ramps the torque up from zero without a
+        // jump (in the guided zone the seed's law may jump when the nearest undesired candidate
+        // changes).
+        if k > 0
+            && cues[k - 1].target_grasp == c.target_grasp
+            && c.zone == CueMsg::ZONE_TRANSITION
+            && cues[k - 1].zone != CueMsg::ZONE_GUIDED
+        {
+            let jump = (0..7)
+                .map(|i| {
+                    (c.informative_torques_nm[i] - cues[k - 1].informative_torques_nm[i]).abs()
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                jump < 0.1,
+                "tick {k}: informative torque jumps by {jump} N m"
+            );
+        }
+    }
+    // The grasp event names the candidate; compare with the cue's target at that tick.
+    let grasp = log
+        .typed(&topics::TRIAL_EVENTS)
+        .into_iter()
+        .map(|(t, m)| (t, m.unwrap()))
+        .find(|(_, e)| e.kind == "grasp")?;
+    let last = cues.last()?;
+    (last.target_grasp as f64 == grasp.1.value).then(|| (peak, norm(last)))
+}
+
+fn p7_trials(name: &str, prefix: &str) -> (Scenario, Vec<TrialResult>, Vec<PathBuf>) {
+    let scenario = load(name);
+    let mut results = Vec::new();
+    let mut paths = Vec::new();
+    for seed in SEEDS {
+        let out = out_dir().join(format!("{prefix}-p7-{seed}.mcap"));
+        results.push(run(&scenario, PolicyId::P7, seed, &out));
+        paths.push(out);
+    }
+    (scenario, results, paths)
+}
+
+#[test]
+fn task2_with_hg2_the_operator_grasps_the_vertical_bar_and_succeeds() {
+    let (scenario, results, paths) = p7_trials("task2.toml", "t2");
+    let success = results
+        .iter()
+        .filter(|r| r.outcome == Outcome::Success)
+        .count();
+    let vertical = results.iter().filter(|r| on_vertical_bar(r)).count();
+    assert!(success >= 6, "{success} of 10 succeed");
+    assert!(vertical >= 6, "{vertical} of 10 on the vertical bar");
+    // Fig. 7c: torques zero outside the zones, continuous, and falling toward zero as the hand
+    // reaches the desired grasp.
+    let mut ratios = Vec::new();
+    for p in &paths {
+        if let Some((peak, at_grasp)) = check_hg2_cues(p, &scenario) {
+            ratios.push(at_grasp / peak);
+        }
+    }
+    assert!(
+        ratios.len() >= 3,
+        "{} trials grasped the cue's target",
+        ratios.len()
+    );
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    assert!(
+        median < 0.5,
+        "at the grasp the torque is {median} of its peak (median)"
+    );
+}
+
+#[test]
+fn task1_with_hg2_succeeds_in_most_trials() {
+    let (scenario, results, paths) = p7_trials("task1.toml", "t1");
+    let success = results
+        .iter()
+        .filter(|r| r.outcome == Outcome::Success)
+        .count();
+    assert!(success >= 6, "{success} of 10 succeed");
+    for r in &results {
+        if let Some(g) = &r.grasp {
+            assert_ne!(g.class, GraspClass::Unknown);
+        }
+    }
+    for p in &paths {
+        check_hg2_cues(p, &scenario);
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bytes() {
+    let scenario = load("task2.toml");
+    let a = out_dir().join("det-a.mcap");
+    let b = out_dir().join("det-b.mcap");
+    let c = out_dir().join("det-c.mcap");
+    let ra = run(&scenario, PolicyId::P7, 3, &a);
+    let rb = run(&scenario, PolicyId::P7, 3, &b);
+    let rc = run(&scenario, PolicyId::P7, 4, &c);
+    assert_eq!(ra, rb);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
+    assert_ne!(ra.time_to_grasp_secs, rc.time_to_grasp_secs);
+}
+
+#[test]
+fn every_trial_log_verifies_for_both_masters_and_policies() {
+    let text = std::fs::read_to_string(scenario_path("task2.toml")).unwrap();
+    let impedance = text.replace("[operator]", "[master]\nkind = \"impedance\"\n\n[operator]");
+    let imp_path = out_dir().join("task2-impedance.toml");
+    std::fs::write(&imp_path, impedance).unwrap();
+    for (scenario, tag) in [
+        (scenario_path("task2.toml"), "panda"),
+        (imp_path.display().to_string(), "impedance"),
+    ] {
+        for policy in ["P1", "P7"] {
+            let out = out_dir().join(format!("verify-{tag}-{policy}.mcap"));
+            let (code, stdout, err) = graspcue(&[
+                "record",
+                "--scenario",
+                &scenario,
+                "--policy",
+                policy,
+                "--seed",
+                "5",
+                "--out",
+                out.to_str().unwrap(),
+                "--json",
+            ]);
+            assert_eq!(code, 0, "{err}");
+            let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+            assert_eq!(v["master"], tag);
+            let (code, report, err) = graspcue(&["verify", out.to_str().unwrap()]);
+            assert_eq!(code, 0, "{tag} {policy}:\n{report}{err}");
+            // The frames were checked against the logged joint states, tick by tick.
+            let tf = report.lines().find(|l| l.contains("robot_tf")).unwrap();
+            let count: usize = tf.split_whitespace().nth(1).unwrap().parse().unwrap();
+            assert!(count > 1000, "{tf}");
+        }
+    }
+}
