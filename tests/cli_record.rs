@@ -131,3 +131,41 @@ fn a_bad_scenario_is_an_error_naming_the_file_and_writes_nothing() {
         assert!(!path.exists());
     }
 }
+
+#[test]
+fn ctrl_c_finishes_the_log_and_exits_130() {
+    let path = out("interrupted.mcap");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_graspcue"))
+        .args([
+            "record",
+            "--scenario",
+            &scenario_path("task2.toml"),
+            "--policy",
+            "P7",
+            "--out",
+            path.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The handler is installed right after the scenario loads; the plan takes longer than this.
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let log = graspcue_log::mcap_read::read_file(&path).unwrap();
+    assert!(log.damage.is_empty(), "{}", log.damage);
+    let events: Vec<String> = log
+        .typed(&graspcue_log::topics::TRIAL_EVENTS)
+        .into_iter()
+        .map(|(_, e)| e.unwrap().detail)
+        .collect();
+    assert_eq!(events.last().map(String::as_str), Some("interrupted"));
+}

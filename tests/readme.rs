@@ -16,3 +16,14 @@ fn readme_lists_every_topic() {
         );
     }
 }
+
+#[test]
+fn readme_topic_table_is_the_generated_one() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let table = graspcue_log::topics::topic_table_markdown();
+    assert!(
+        readme.contains(&table),
+        "README's topic table differs from graspcue_log::topics; paste this:\n{table}"
+    );
+}

@@ -29,19 +29,19 @@
 //! |---|---|---|---|---|
 //! | `/robot_description` | `std_msgs/msg/String` | once | latched | URDF of the slave Panda + Franka Hand |
 //! | `/tf_static` | `tf2_msgs/msg/TFMessage` | once | latched | fixed frames: world → robot bases, camera, table |
-//! | `/tf` | `tf2_msgs/msg/TFMessage` | every tick | volatile | moving frames: slave (and master) links, hand, grasped object |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` | 50 Hz | volatile | moving frames: slave and Panda-master links, hand, carried object, target grasp (`[log] tf_period_secs`) |
 //! | `/slave/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | slave joint positions, velocities, applied torques |
-//! | `/master/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | master joint positions, velocities; `effort` = informative torques, N m |
+//! | `/master/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | master joint positions, velocities; `effort` = informative torques, N m (until the grasp; the master then stands still) |
 //! | `/camera/points` | `sensor_msgs/msg/PointCloud2` | once per view | latched | RGB-D cloud, fields `x y z normal_x normal_y normal_z` (float32) |
 //! | `/grasps/candidates` | `geometry_msgs/msg/PoseArray` | on change | latched | teleop pool poses `r x_g` (same order as the ranking) |
 //! | `/grasps/ranking` | `graspcue_msgs/msg/GraspRanking` | on change | latched | pool with `R`, `R'`, `H`, class, collides, selected; raw count |
 //! | `/scene/markers` | `visualization_msgs/msg/MarkerArray` | on change | latched | table, obstacles, objects as markers |
-//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target |
-//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand (plots, arrows) |
-//! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances of the grasp the hand would make now |
-//! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | every tick | volatile | operator target, phase, hand reference, re-target count |
+//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach) |
+//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach) |
+//! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made |
+//! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | 100 Hz | volatile | operator target, phase, hand reference, re-target count (during the reach, `[log] series_period_secs`) |
 //! | `/trial/events` | `graspcue_msgs/msg/TrialEvent` | per event | volatile | start, retarget, grasp, collision, ik_failure, timeout, success, end |
-//! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | every tick | volatile | one scalar series per topic (e.g. `/series/cost_h`) for plots |
+//! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | 100 Hz | volatile | one scalar series per topic for plots: `cue_force_n`, `informative_torque_nm`, `f`, `alpha`, `d_e_m`, `d_u_m` (during the reach, `[log] series_period_secs`) |
 pub mod cdr;
 pub mod cost_report;
 pub mod dump;

@@ -10,22 +10,25 @@
 //! |---|---|---|---|---|
 //! | `/robot_description` | `std_msgs/msg/String` | once | latched | URDF of the slave Panda + Franka Hand |
 //! | `/tf_static` | `tf2_msgs/msg/TFMessage` | once | latched | fixed frames: world → robot bases, camera, table |
-//! | `/tf` | `tf2_msgs/msg/TFMessage` | every tick | volatile | moving frames: slave (and master) links, hand, grasped object |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` | 50 Hz | volatile | moving frames: slave and Panda-master links, hand, carried object, target grasp (`[log] tf_period_secs`) |
 //! | `/slave/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | slave joint positions, velocities, applied torques |
-//! | `/master/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | master joint positions, velocities; `effort` = informative torques, N m |
+//! | `/master/joint_states` | `sensor_msgs/msg/JointState` | every tick | volatile | master joint positions, velocities; `effort` = informative torques, N m (until the grasp; the master then stands still) |
 //! | `/camera/points` | `sensor_msgs/msg/PointCloud2` | once per view | latched | RGB-D cloud, fields `x y z normal_x normal_y normal_z` (float32) |
 //! | `/grasps/candidates` | `geometry_msgs/msg/PoseArray` | on change | latched | teleop pool poses `r x_g` (same order as the ranking) |
 //! | `/grasps/ranking` | `graspcue_msgs/msg/GraspRanking` | on change | latched | pool with `R`, `R'`, `H`, class, collides, selected; raw count |
 //! | `/scene/markers` | `visualization_msgs/msg/MarkerArray` | on change | latched | table, obstacles, objects as markers |
-//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target |
-//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand (plots, arrows) |
-//! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances of the grasp the hand would make now |
-//! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | every tick | volatile | operator target, phase, hand reference, re-target count |
+//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach) |
+//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach) |
+//! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made |
+//! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | 100 Hz | volatile | operator target, phase, hand reference, re-target count (during the reach, `[log] series_period_secs`) |
 //! | `/trial/events` | `graspcue_msgs/msg/TrialEvent` | per event | volatile | start, retarget, grasp, collision, ik_failure, timeout, success, end |
-//! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | every tick | volatile | one scalar series per topic (e.g. `/series/cost_h`) for plots |
+//! | `/series/<name>` | `std_msgs/msg/Float64MultiArray` | 100 Hz | volatile | one scalar series per topic for plots: `cue_force_n`, `informative_torque_nm`, `f`, `alpha`, `d_e_m`, `d_u_m` (during the reach, `[log] series_period_secs`) |
 //!
 //! "Every tick" is the simulation's control tick (the scenario's `dt`); "each policy update"
-//! is the policy's own rate (HG-1 at 5 Hz in seed 000, every tick for HG-2 and P8/P9).
+//! is the policy's own rate (HG-1 at 5 Hz in seed 000, every tick for HG-2 and P8/P9). The
+//! rates in Hz are the defaults of the scenario's `[log]` section: derived topics are written at
+//! the rate a viewer needs, while joint states and cues at the loop rate carry everything
+//! replay needs.
 
 use std::borrow::Cow;
 use std::fmt;
@@ -186,9 +189,9 @@ macro_rules! topics {
             TopicInfo {
                 name: SERIES_PREFIX,
                 type_name: <Float64MultiArray as RosMessage>::TYPE_NAME,
-                rate: Rate::EveryTick,
+                rate: Rate::Hz(100.0),
                 durability: Durability::Volatile,
-                meaning: "one scalar series per topic (e.g. `/series/cost_h`) for plots",
+                meaning: "one scalar series per topic for plots: `cue_force_n`, `informative_torque_nm`, `f`, `alpha`, `d_e_m`, `d_u_m` (during the reach, `[log] series_period_secs`)",
             },
         ];
     };
@@ -204,14 +207,14 @@ topics! {
     TF_STATIC: TFMessage = latched("/tf_static"), Rate::Once,
         "fixed frames: world → robot bases, camera, table";
     /// `/tf`: moving frames.
-    TF: TFMessage = new("/tf"), Rate::EveryTick,
-        "moving frames: slave (and master) links, hand, grasped object";
+    TF: TFMessage = new("/tf"), Rate::Hz(50.0),
+        "moving frames: slave and Panda-master links, hand, carried object, target grasp (`[log] tf_period_secs`)";
     /// `/slave/joint_states`.
     SLAVE_JOINT_STATES: JointState = new("/slave/joint_states"), Rate::EveryTick,
         "slave joint positions, velocities, applied torques";
     /// `/master/joint_states`: informative torques in `effort`.
     MASTER_JOINT_STATES: JointState = new("/master/joint_states"), Rate::EveryTick,
-        "master joint positions, velocities; `effort` = informative torques, N m";
+        "master joint positions, velocities; `effort` = informative torques, N m (until the grasp; the master then stands still)";
     /// `/camera/points`.
     CAMERA_POINTS: PointCloud2 = latched("/camera/points"), Rate::OncePerView,
         "RGB-D cloud, fields `x y z normal_x normal_y normal_z` (float32)";
@@ -226,16 +229,16 @@ topics! {
         "table, obstacles, objects as markers";
     /// `/cue`.
     CUE: Cue = new("/cue"), Rate::EveryTick,
-        "raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target";
+        "raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach)";
     /// `/cue/wrench`.
     CUE_WRENCH: WrenchStamped = new("/cue/wrench"), Rate::EveryTick,
-        "shaped cue as a wrench at the hand (plots, arrows)";
+        "shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach)";
     /// `/cost`.
     COST: Cost = new("/cost"), Rate::PolicyUpdate,
-        "`H`, gradient, nearest distances of the grasp the hand would make now";
+        "`H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made";
     /// `/operator/intent`.
-    OPERATOR_INTENT: OperatorIntent = new("/operator/intent"), Rate::EveryTick,
-        "operator target, phase, hand reference, re-target count";
+    OPERATOR_INTENT: OperatorIntent = new("/operator/intent"), Rate::Hz(100.0),
+        "operator target, phase, hand reference, re-target count (during the reach, `[log] series_period_secs`)";
     /// `/trial/events`.
     TRIAL_EVENTS: TrialEvent = new("/trial/events"), Rate::PerEvent,
         "start, retarget, grasp, collision, ik_failure, timeout, success, end";
