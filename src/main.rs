@@ -317,7 +317,7 @@ impl std::fmt::Display for Interrupted {
 impl std::error::Error for Interrupted {}
 
 /// The flag Ctrl-C sets; long commands poll it and finish their files.
-fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
+pub(crate) fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
     static FLAG: std::sync::OnceLock<&'static std::sync::atomic::AtomicBool> =
         std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
