@@ -252,3 +252,87 @@ fn every_trial_log_verifies_for_both_masters_and_policies() {
         }
     }
 }
+
+/// A trial log decodes in Python (`mcap` + `mcap-ros2-support`) from its own schemas, every
+/// message, and the per-topic counts equal our reader's.
+#[test]
+fn a_trial_log_decodes_in_python() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/golden/task2-p1-seed2.mcap");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("log/tests/python/decode_mcap.py");
+    let python = std::env::var("GRASPCUE_PYTHON").unwrap_or_else(|_| "python3".into());
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(&path)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "python decode failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut python_counts = std::collections::BTreeMap::<String, usize>::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        if v["kind"] == "message" {
+            assert!(v["fields"].is_object());
+            *python_counts
+                .entry(v["topic"].as_str().unwrap().to_string())
+                .or_default() += 1;
+        }
+    }
+    let log = read_file(&path).unwrap();
+    let mut ours = std::collections::BTreeMap::<String, usize>::new();
+    for m in &log.messages {
+        let topic = log.channels[&m.channel_id].topic.clone();
+        *ours.entry(topic).or_default() += 1;
+    }
+    assert_eq!(python_counts, ours);
+    for topic in [
+        "/slave/joint_states",
+        "/master/joint_states",
+        "/tf",
+        "/trial/events",
+        "/cost",
+    ] {
+        assert!(ours.get(topic).copied().unwrap_or(0) > 0, "{topic}");
+    }
+}
+
+/// Rerun's own MCAP importer reads a trial log (URDF, joint states, tf) and the recording
+/// verifies. Needs the `rerun` CLI of `rerun-sdk` (scripts/test installs it).
+#[test]
+fn a_trial_log_opens_in_rerun() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/golden/task2-p1-seed2.mcap");
+    let rrd = out_dir().join("task2-p1.rrd");
+    let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
+    let out = std::process::Command::new(&rerun)
+        .args([
+            "mcap",
+            "convert",
+            path.to_str().unwrap(),
+            "-o",
+            rrd.to_str().unwrap(),
+        ])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
+        });
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
+    for entity in ["/slave/joint_states", "/tf", "/cue"] {
+        assert!(stderr.contains(entity), "rerun saw no {entity}: {stderr}");
+    }
+    let verify = std::process::Command::new(&rerun)
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+}
