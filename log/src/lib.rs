@@ -20,6 +20,7 @@
 //!   [`mcap_read::DamageReport`]; [`mcap_read::recover`] rewrites a damaged file.
 //! - [`dump`]: canonical one-line-per-message text dump.
 //! - [`grasp_log`]: writes a complete grasp-candidate log in one call.
+//! - [`study_table`]: a study's `trials.csv`.
 //! - [`trial_log`]: the trial log (the grasp log's header, then the teleop loop tick by tick).
 //! - [`error`]: [`LogError`] and [`Result`].
 //!
@@ -55,6 +56,7 @@ pub mod msgs;
 pub mod robot_state;
 pub mod scenario;
 pub mod schema;
+pub mod study_table;
 pub mod topics;
 pub mod trial_config;
 pub mod trial_log;

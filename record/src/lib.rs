@@ -3,15 +3,14 @@
 //! Today: [`grasps`], the grasp-planning pipeline of a scenario (cameras → LoCoMo teleop pool →
 //! post-grasp cost, class and ground truth of every candidate).
 //!
-//! To come: the operator model (seeded, stochastic: intuitive first target, minimum-jerk
-//! reaching with Fitts'-law timing, hand impedance, reaction delay, motor noise,
-//! re-targeting), the master devices (second Panda, 6-DoF impedance device), the trial loop at
-//! 1 kHz sim time, and the study runner (tasks × policies × repetitions), writing MCAP through
-//! `graspcue-log`.
+//! [`trial`]: one trial of the teleop loop at the scenario's `dt` (the laws are in
+//! `graspcue_model::teleop`), logged through `graspcue-log`. [`study`]: scenarios × policies
+//! × repetitions in parallel (rayon), shardable, byte-identical whatever the thread count.
 //!
 //! Invariant: sim time is the only clock; one seeded RNG is passed explicitly.
 
 pub mod grasps;
+pub mod study;
 pub mod trial;
 
 /// Errors of the recorder.

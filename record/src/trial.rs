@@ -900,6 +900,20 @@ pub fn record_trial(
 ) -> Result<(TrialResult, WriteSummary), RecordError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let plan = crate::grasps::plan_grasps(scenario, &mut rng)?;
+    record_trial_with_plan(scenario, scenario_path, &plan, policy, seed, out, stop)
+}
+
+/// [`record_trial`] with the plan of `(scenario, seed)` made beforehand (a study shares one
+/// plan between the policies of a seed; the log is the same byte for byte).
+pub fn record_trial_with_plan(
+    scenario: &Scenario,
+    scenario_path: &Path,
+    plan: &GraspPlan,
+    policy: Policy,
+    seed: u64,
+    out: &Path,
+    stop: &AtomicBool,
+) -> Result<(TrialResult, WriteSummary), RecordError> {
     let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
     // The loop writes /tf from its first tick (fingers open); the planning-time frames would
     // duplicate t = 0 with the fingers half closed.
@@ -924,7 +938,7 @@ pub fn record_trial(
     let result = run_trial(
         &TrialInput {
             scenario,
-            plan: &plan,
+            plan,
             policy,
             seed,
         },
