@@ -2,23 +2,24 @@
 //! order and decides nothing itself: for every shipped scenario it plans grasps
 //! (`graspcue-record`), writes the grasp log (`graspcue-log`), verifies it by recomputation
 //! (`graspcue-replay`) and tabulates the pools (`graspcue-analyze`); for the scenarios that
-//! name the operator's intuitive grasp (seed 000's Tasks I and II) it records trials with P1
-//! and P7 over a few seeds, verifies them and tabulates their outcomes; all into `report.md`.
+//! name the operator's intuitive grasp (seed 000's Tasks I and II) it runs a small parallel
+//! study (every policy built so far, a few seeds), verifies every trial log and tabulates the
+//! outcomes; all into `report.md`.
 
 use crate::ChecksFailed;
 use anyhow::{Context, Result};
 use graspcue_log::grasp_log::write_grasp_log;
 use graspcue_log::scenario::Scenario;
-use graspcue_model::teleop::cue::PolicyId;
+use graspcue_model::teleop::cue::{Policy, PolicyId};
 use graspcue_record::grasps::plan_grasps;
-use graspcue_record::trial::record_trial;
+use graspcue_record::study::{interrupted, run_study, trial_list};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Seeds of the demo's trials (per scenario and policy).
-const TRIAL_SEEDS: std::ops::RangeInclusive<u64> = 1..=3;
+/// Repetitions (seeds 1, 2, ...) of the demo's trials per scenario and policy.
+const TRIAL_REPS: u32 = 3;
 
 pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -60,46 +61,53 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         );
         logs.push(log);
     }
-    // Trials: seed 000's tasks (the scenarios naming an intuitive grasp), P1 and P7.
-    let mut trial_logs = Vec::new();
+    // Trials: seed 000's tasks (the scenarios naming an intuitive grasp), every policy built so
+    // far, a few seeds, as one parallel study.
     let stop = crate::interrupt_flag();
+    let mut trial_scenarios = Vec::new();
     for file in &files {
         let scenario = Scenario::load(file)?;
-        if scenario.trial.intuitive_grasp.is_none() || scenario.task.is_none() {
-            continue;
+        if scenario.trial.intuitive_grasp.is_some() && scenario.task.is_some() {
+            trial_scenarios.push((scenario, file.clone()));
         }
-        for id in [PolicyId::P1, PolicyId::P7] {
-            let policy = scenario
-                .trial
-                .policy(id)
-                .with_context(|| format!("policy {id}"))?;
-            for seed in TRIAL_SEEDS {
-                let log = out.join(format!("{}-{id}-seed{seed}.mcap", scenario.file.name));
-                let (result, _) = record_trial(&scenario, file, policy, seed, &log, stop)?;
-                let verified = graspcue_replay::verify::verify_grasp_log(&log)?;
-                if !verified.passed() {
-                    failed.push(log.display().to_string());
-                }
-                verify_text.push_str(&verified.to_text());
-                println!(
-                    "{} {id} seed {seed}: {}{}, log {}, verify {}",
-                    scenario.file.name,
-                    result.outcome.as_str(),
-                    result
-                        .time_to_grasp_secs
-                        .map_or(String::new(), |t| format!(" (grasp at {t:.2} s)")),
-                    log.display(),
-                    if verified.passed() { "ok" } else { "FAILED" }
-                );
-                trial_logs.push(log);
-                if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                    return Err(crate::Interrupted(
-                        "demo interrupted; the logs written so far are finished".into(),
-                    )
-                    .into());
-                }
-            }
+    }
+    let policies: Vec<PolicyId> = PolicyId::ALL
+        .into_iter()
+        .filter(|p| Policy::with_defaults(*p).is_some())
+        .collect();
+    let list = trial_list(trial_scenarios.len(), &policies, TRIAL_REPS, 1);
+    let records = run_study(&trial_scenarios, &list, out, 0, stop, &|r| {
+        println!(
+            "{} {} seed {}: {}{}, log {}",
+            trial_scenarios[r.trial.scenario].0.file.name,
+            r.trial.policy,
+            r.trial.seed,
+            r.result.outcome.as_str(),
+            r.result
+                .time_to_grasp_secs
+                .map_or(String::new(), |t| format!(" (grasp at {t:.2} s)")),
+            r.log.display()
+        )
+    })?;
+    let mut trial_logs = Vec::new();
+    for r in &records {
+        let verified = graspcue_replay::verify::verify_grasp_log(&r.log)?;
+        if !verified.passed() {
+            failed.push(r.log.display().to_string());
         }
+        verify_text.push_str(&verified.to_text());
+        trial_logs.push(r.log.clone());
+    }
+    println!(
+        "verified {} trial logs: {}",
+        records.len(),
+        if failed.is_empty() { "ok" } else { "FAILED" }
+    );
+    if interrupted(&records, list.len()) {
+        return Err(crate::Interrupted(
+            "demo interrupted; the logs written so far are finished".into(),
+        )
+        .into());
     }
     let trials = trial_logs
         .iter()
@@ -117,13 +125,14 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     let _ = writeln!(
         report,
         "## Trials\n\nThe simulated operator at a Panda master (seed 000), reaching first for \
-         the scenario's intuitive grasp; P1 without cues, P7 with HG-2 (eqs. (9)–(11)).\n\n{}",
+         the scenario's intuitive grasp; P1 without cues, P2–P6 with HG-1 (eqs. (3)–(6), \
+         (12)), P7 with HG-2 (eqs. (9)–(11)).\n\n{}",
         graspcue_analyze::trials::markdown(&trials)
     );
     let _ = writeln!(report, "## Verification\n\n```\n{verify_text}```\n");
     let _ = writeln!(
         report,
-        "## Not yet in the demo\n\nThe cue policies P2–P6, P8 and P9, the study runner, the polars \
+        "## Not yet in the demo\n\nThe cue policies P8 and P9, the polars \
          tables and figures, and the Rerun `.rrd` export arrive with later issues. The MCAP logs \
          above open directly in Rerun (`rerun FILE.mcap`) and Foxglove.\n"
     );

@@ -115,7 +115,7 @@ enum Command {
         /// Scenario file (TOML).
         #[arg(long)]
         scenario: PathBuf,
-        /// Cue policy: P1 (no cues) or P7 (HG-2).
+        /// Cue policy: P1 (no cues), P2–P6 (HG-1 with eq. (12)'s projections), P7 (HG-2).
         #[arg(long)]
         policy: String,
         /// RNG seed (default: the scenario's `seed`): camera noise and the operator.
@@ -370,7 +370,7 @@ fn record(
     let scenario = Scenario::load(scenario_path)?;
     let policy = scenario.trial.policy(id).ok_or_else(|| {
         UsageError(format!(
-            "--policy: {id} is not available yet (record runs P1 and P7)"
+            "--policy: {id} is not available yet (record runs P1 to P7)"
         ))
     })?;
     let seed = seed.unwrap_or(scenario.seed);

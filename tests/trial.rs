@@ -336,3 +336,44 @@ fn a_trial_log_opens_in_rerun() {
         String::from_utf8_lossy(&verify.stderr)
     );
 }
+
+#[test]
+fn task2_with_hg1_the_operator_reaches_the_vertical_bar_more_often_than_without_cues() {
+    // Seed 000 §III.B: HG-1's gradient cue informs the operator of the post-grasp collision
+    // cost; without cues the operator keeps the intuitive horizontal-bar grasp.
+    let scenario = load("task2.toml");
+    let mut vertical = std::collections::BTreeMap::new();
+    for policy in [
+        PolicyId::P1,
+        PolicyId::P2,
+        PolicyId::P3,
+        PolicyId::P4,
+        PolicyId::P5,
+        PolicyId::P6,
+    ] {
+        let mut n = 0;
+        for seed in 1..=6 {
+            let out = out_dir().join(format!("t2-hg1-{policy}-{seed}.mcap"));
+            if on_vertical_bar(&run(&scenario, policy, seed, &out)) {
+                n += 1;
+            }
+            if policy != PolicyId::P1 {
+                // HG-1 logs its online cost every tick of the reach.
+                let log = read_file(&out).unwrap();
+                let costs = log.typed(&topics::COST).len();
+                let cues = log.typed(&topics::CUE).len();
+                assert!(costs >= cues, "{policy}: {costs} costs for {cues} cues");
+            }
+        }
+        vertical.insert(policy, n);
+    }
+    let p1 = vertical[&PolicyId::P1];
+    for (p, n) in &vertical {
+        if *p != PolicyId::P1 {
+            assert!(
+                *n > p1,
+                "{p}: {n} of 6 on the vertical bar, P1 {p1}: {vertical:?}"
+            );
+        }
+    }
+}

@@ -79,6 +79,9 @@ pub struct WriterOptions {
     pub chunk_size: u64,
     /// The header's `library` field.
     pub library: String,
+    /// zstd level (1 by default: about twice the speed of level 3 for a ratio within 1 % on
+    /// trial logs; 0 means zstd's own default, 3).
+    pub compression_level: u32,
 }
 
 impl Default for WriterOptions {
@@ -91,6 +94,7 @@ impl Default for WriterOptions {
                 env!("CARGO_PKG_VERSION"),
                 mcap::LIBRARY_IDENTIFIER
             ),
+            compression_level: 1,
         }
     }
 }
@@ -244,6 +248,7 @@ impl LogWriter {
             .profile(PROFILE)
             .library(options.library.clone())
             .compression(compression)
+            .compression_level(options.compression_level)
             .chunk_size(Some(options.chunk_size.max(1)))
             .use_chunks(true)
             .compression_threads(0)

@@ -52,6 +52,15 @@
 //! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //!
+//! [policy.hg1]                        # HG-1, P2-P6 (seed 000 eqs. (3)-(6), (12))
+//! km = 0.01                           # K_m of eq. (6): N per unit of dH/dp
+//! damping_n_s_per_m = 5.0             # B of eq. (6)
+//! damping_nm_s_per_rad = 0.2
+//! d1_m = 0.2                          # fade-in by the hand's distance to the object (eq. (11)'s form)
+//! d2_m = 0.3
+//! sigma_per_m2 = 500.0
+//! ik_iterations = 3                   # Gauss-Newton steps per sample and tick
+//!
 //! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
 //! kp_nm_per_rad = 4.0
 //! kv_nm_s_per_rad = 0.8
@@ -71,6 +80,7 @@
 use crate::scenario::{NamedGrasp, ScenarioError, Validator};
 use graspcue_model::teleop::cue::{CueLaw, Hg2Params, Policy, PolicyId};
 use graspcue_model::teleop::device::{CartesianCoupling, ImpedanceDevice, JointTracking};
+use graspcue_model::teleop::hg1::Hg1Params;
 use graspcue_model::teleop::operator::OperatorParams;
 use graspcue_model::teleop::{MasterKind, TrialParams};
 use serde::Deserialize;
@@ -193,6 +203,19 @@ section! {
 /// The Panda master controller's default joint damping, N·m·s/rad.
 pub const PANDA_MASTER_JOINT_DAMPING: f64 = 2.0;
 
+section! {
+    /// `[policy.hg1]` (P2–P6; the projection is the policy's).
+    Hg1Section => Hg1Params {
+        km: f64 => non_negative_one,
+        damping_n_s_per_m: f64 => non_negative_one,
+        damping_nm_s_per_rad: f64 => non_negative_one,
+        d1_m: f64 => non_negative_one,
+        d2_m: f64 => positive_one,
+        sigma_per_m2: f64 => non_negative_one,
+        ik_iterations: usize => positive_one,
+    }
+}
+
 /// The slave's tracking gains under the Panda master, and the master's joint damping.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -272,6 +295,7 @@ impl Default for MasterSection {
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct PolicySection {
+    pub hg1: Hg1Section,
     pub p7: Hg2Section,
 }
 
@@ -311,6 +335,7 @@ pub struct TrialSetup {
     pub operator: OperatorParams,
     /// Index into `Scenario::grasps` of the operator's intuitive grasp.
     pub intuitive_grasp: Option<usize>,
+    pub hg1: Hg1Params,
     pub hg2: Hg2Params,
     pub log: LogRates,
 }
@@ -320,8 +345,15 @@ impl TrialSetup {
     /// exist yet.
     pub fn policy(&self, id: PolicyId) -> Option<Policy> {
         let mut p = Policy::with_defaults(id)?;
-        if let CueLaw::Hg2(h) = &mut p.law {
-            *h = self.hg2;
+        match &mut p.law {
+            CueLaw::Hg2(h) => *h = self.hg2,
+            CueLaw::Hg1(h) => {
+                *h = Hg1Params {
+                    projection: h.projection,
+                    ..self.hg1
+                }
+            }
+            CueLaw::None => {}
         }
         Some(p)
     }
@@ -353,7 +385,13 @@ pub(crate) fn trial_setup(
         }
     }
     let mut hg2 = Hg2Params::default();
+    let mut hg1 = Hg1Params::default();
     if let Some(p) = s.policy {
+        p.hg1.check(v, "policy.hg1")?;
+        p.hg1.apply(&mut hg1);
+        if hg1.d2_m <= hg1.d1_m {
+            return Err(v.err("policy.hg1.d2_m", "must exceed d1_m"));
+        }
         p.p7.check(v, "policy.p7")?;
         p.p7.apply(&mut hg2);
         if hg2.d2_m <= hg2.d1_m {
@@ -436,6 +474,7 @@ pub(crate) fn trial_setup(
         master,
         operator,
         intuitive_grasp,
+        hg1,
         hg2,
         log,
     })

@@ -135,7 +135,21 @@ pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
             q_grasp,
         });
     }
-    Guidance { grasps }
+    let task_guidance = graspcue_model::teleop::hg1::Hg1Task {
+        world_from_object: scenario.scene.objects[task.object].world_from_com,
+        samples: task.trajectory.sample(task.dt_secs).unwrap_or_default(),
+        obstacles: scenario
+            .scene
+            .obstacles
+            .iter()
+            .map(|o| o.polytope.clone())
+            .collect(),
+        cost: scenario.cost,
+    };
+    Guidance {
+        grasps,
+        task: Some(task_guidance),
+    }
 }
 
 /// The operator's targets: the carried object's pool candidates (`index` = pool index) and,
@@ -368,6 +382,7 @@ pub fn run_trial(
     let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
     rng.set_stream(1);
     let mut memory = CueMemory::default();
+    let mut cue_data = Data::new(&model);
     let mut felt_force = nalgebra::Vector3::zeros();
     let mut opening = p.open_width_m;
     let mut phase = Phase::Reach;
@@ -460,6 +475,7 @@ pub fn run_trial(
             };
             compute_cue(
                 &model,
+                &mut cue_data,
                 &policy,
                 &guidance,
                 &mut memory,
@@ -532,6 +548,11 @@ pub fn run_trial(
         .map_err(log_err)?;
         if in_reach {
             let series_tick = k.is_multiple_of(series_every);
+            // HG-1 updates its cost every tick: each update on /cost.
+            if let Some((h, gradient_object, gradient_base)) = &cue.cost {
+                log.cost(stamp, None, *h, gradient_object, gradient_base, &[])
+                    .map_err(log_err)?;
+            }
             log.cue(stamp, &cue, &world_from_tcp, series_tick)
                 .map_err(log_err)?;
             if series_tick {
@@ -871,6 +892,22 @@ pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
     use graspcue_model::teleop::cue::CueLaw;
     match &policy.law {
         CueLaw::None => Vec::new(),
+        CueLaw::Hg1(h) => [
+            ("km", h.km),
+            ("damping_n_s_per_m", h.damping_n_s_per_m),
+            ("damping_nm_s_per_rad", h.damping_nm_s_per_rad),
+            ("d1_m", h.d1_m),
+            ("d2_m", h.d2_m),
+            ("sigma_per_m2", h.sigma_per_m2),
+            ("ik_iterations", h.ik_iterations as f64),
+        ]
+        .iter()
+        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
+        .chain(std::iter::once((
+            "policy.projection".to_string(),
+            format!("{:?}", h.projection),
+        )))
+        .collect(),
         CueLaw::Hg2(h) => [
             ("kp_nm_per_rad", h.kp_nm_per_rad),
             ("kv_nm_s_per_rad", h.kv_nm_s_per_rad),

@@ -23,8 +23,9 @@
 //! 7a/7c). The equivalent wrench at the hand is `W = J⁺ᵀ tau`.
 
 use super::device::pseudo_inverse_transpose;
+use super::hg1::{hg1_cue, Hg1Memory, Hg1Params, Hg1Task, Projection};
 use super::Vector6;
-use crate::panda::{Jacobian, JointVector, Model};
+use crate::panda::{Data, Jacobian, JointVector, Model};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 use std::fmt;
@@ -140,6 +141,8 @@ impl Default for Hg2Params {
 pub enum CueLaw {
     /// P1: no cue.
     None,
+    /// P2–P6: HG-1, the gradient cue with one of eq. (12)'s projections.
+    Hg1(Hg1Params),
     /// P7: HG-2.
     Hg2(Hg2Params),
 }
@@ -154,8 +157,19 @@ pub struct Policy {
 impl Policy {
     /// The policy with its default parameters; `None` for ids whose law is not built yet.
     pub fn with_defaults(id: PolicyId) -> Option<Policy> {
+        let hg1 = |projection| {
+            CueLaw::Hg1(Hg1Params {
+                projection,
+                ..Hg1Params::default()
+            })
+        };
         let law = match id {
             PolicyId::P1 => CueLaw::None,
+            PolicyId::P2 => hg1(Projection::None),
+            PolicyId::P3 => hg1(Projection::AttractiveTowardObject),
+            PolicyId::P4 => hg1(Projection::CancelTowardObject),
+            PolicyId::P5 => hg1(Projection::AttractiveAlongVelocity),
+            PolicyId::P6 => hg1(Projection::CancelAlongVelocity),
             PolicyId::P7 => CueLaw::Hg2(Hg2Params::default()),
             _ => return None,
         };
@@ -175,17 +189,21 @@ pub struct GuidanceGrasp {
     pub q_grasp: Option<JointVector>,
 }
 
-/// The offline part of the guidance: the classified candidates of the carried object.
+/// What the policies know before the first tick: the classified candidates of the carried
+/// object (HG-2) and the task (HG-1's online cost).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Guidance {
     pub grasps: Vec<GuidanceGrasp>,
+    pub task: Option<Hg1Task>,
 }
 
 /// The policy's memory between ticks.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default)]
 pub struct CueMemory {
     /// Position in `Guidance::grasps` of the attraction target.
     pub target: Option<usize>,
+    /// HG-1's path continuation.
+    pub hg1: Hg1Memory,
 }
 
 /// The zones of seed 000 §II.C.
@@ -236,6 +254,9 @@ pub struct Cue {
     pub target: Option<usize>,
     /// Pool index of the nearest undesired candidate.
     pub nearest_undesired: Option<usize>,
+    /// HG-1's online cost of the grasp the hand would make now: `H`, `∂H/∂(^c x_g)` and
+    /// `∂H/∂x` (base frame); `None` for the other laws.
+    pub cost: Option<(f64, Vector6, Vector6)>,
 }
 
 /// Seed 000 eq. (11): `f = exp(-sigma (d_e - d_1)²)` for `d_1 < d_e < d_2`, 1 below `d_1`, 0 at
@@ -278,17 +299,27 @@ fn distance(a: &Isometry3<f64>, p: &Vector3<f64>) -> f64 {
     (a.translation.vector - p).norm()
 }
 
-/// Rotation angle between a candidate and the hand, up to the finger-swapped twin.
+/// Rotation angle between a candidate and the hand, up to the finger-swapped twin (a half turn
+/// about the candidate's z). With `r = c⁻¹ h = (w, x, y, z)` the angle to the candidate is
+/// `2 atan2(|(x, y, z)|, |w|)`, and to the twin (`R_z(π)⁻¹ r`, whose scalar part is `z`)
+/// `2 atan2(|(w, x, y)|, |z|)`: the smaller is the one whose cosine part, `|w|` or `|z|`, is
+/// larger — one `atan2` instead of two.
 pub fn twin_angle(candidate: &UnitQuaternion<f64>, hand: &UnitQuaternion<f64>) -> f64 {
-    let a = candidate.angle_to(hand);
-    // The twin is a half turn about the candidate's z: its angle is the rest of the way round.
-    let twin = (candidate * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI)).angle_to(hand);
-    a.min(twin)
+    let r = (candidate.inverse() * hand).into_inner();
+    let (w, z) = (r.w.abs(), r.k.abs());
+    let (c, s2) = if w >= z {
+        (w, r.i * r.i + r.j * r.j + r.k * r.k)
+    } else {
+        (z, r.i * r.i + r.j * r.j + r.w * r.w)
+    };
+    2.0 * s2.sqrt().atan2(c)
 }
 
-/// The cue of `policy` at `input`. `memory` carries the attraction target between ticks.
+/// The cue of `policy` at `input`. `memory` carries the attraction target (and HG-1's path)
+/// between ticks; `data` is scratch space.
 pub fn compute_cue(
     model: &Model,
+    data: &mut Data,
     policy: &Policy,
     guidance: &Guidance,
     memory: &mut CueMemory,
@@ -297,7 +328,7 @@ pub fn compute_cue(
     let hand = input.world_from_hand.translation.vector;
     let weight = match &policy.law {
         CueLaw::Hg2(p) => p.rotation_weight_m_per_rad,
-        CueLaw::None => 0.05,
+        CueLaw::None | CueLaw::Hg1(_) => Hg2Params::default().rotation_weight_m_per_rad,
     };
     let pose_distance = |g: &GuidanceGrasp| {
         distance(&g.world_from_grasp, &hand)
@@ -323,7 +354,7 @@ pub fn compute_cue(
     }
     let margin = match &policy.law {
         CueLaw::Hg2(p) => p.switch_margin_m,
-        CueLaw::None => 0.0,
+        CueLaw::None | CueLaw::Hg1(_) => 0.0,
     };
     let target = match (memory.target, best_desired) {
         (Some(t), Some((b, db))) if t < guidance.grasps.len() && guidance.grasps[t].desired => {
@@ -356,7 +387,30 @@ pub fn compute_cue(
         d_u_m,
         target: target.map(|(k, _)| guidance.grasps[k].index),
         nearest_undesired: best_undesired.map(|(k, _)| guidance.grasps[k].index),
+        cost: None,
     };
+    if let (CueLaw::Hg1(p), Some(task)) = (&policy.law, &guidance.task) {
+        let h = hg1_cue(
+            model,
+            data,
+            p,
+            task,
+            &mut memory.hg1,
+            input.q,
+            input.qd,
+            input.world_from_hand,
+            input.jac_tcp,
+        );
+        let (_, zone) = zone_function(h.distance_m, p.d1_m, p.d2_m, p.sigma_per_m2);
+        cue.zone = zone;
+        cue.f = h.f;
+        cue.raw_wrench = h.raw_wrench;
+        cue.wrench = h.wrench;
+        cue.raw_torques_nm = input.jac_tcp.transpose() * h.raw_wrench;
+        cue.torques_nm = input.jac_tcp.transpose() * h.wrench;
+        cue.cost = Some((h.cost_h, h.gradient_object, h.gradient_base));
+        return cue;
+    }
     let CueLaw::Hg2(p) = &policy.law else {
         return cue;
     };
@@ -446,6 +500,7 @@ mod tests {
                 desired: true,
                 q_grasp: Some(q),
             }],
+            task: None,
         };
         let mut mem = CueMemory::default();
         let zero = JointVector::zeros();
@@ -455,7 +510,14 @@ mod tests {
             world_from_hand: &hand,
             jac_tcp: &jac,
         };
-        let c = compute_cue(&model, &policy, &g, &mut mem, &input);
+        let c = compute_cue(
+            &model,
+            &mut crate::panda::Data::new(&model),
+            &policy,
+            &g,
+            &mut mem,
+            &input,
+        );
         assert_eq!(c.zone, Zone::Guided);
         assert_eq!(c.target, Some(3));
         assert!(c.torques_nm.amax() < 1e-15);
@@ -467,8 +529,16 @@ mod tests {
                 desired: true,
                 q_grasp: Some(q + JointVector::repeat(0.3)),
             }],
+            task: None,
         };
-        let c = compute_cue(&model, &policy, &far, &mut CueMemory::default(), &input);
+        let c = compute_cue(
+            &model,
+            &mut crate::panda::Data::new(&model),
+            &policy,
+            &far,
+            &mut CueMemory::default(),
+            &input,
+        );
         assert_eq!(c.zone, Zone::Outside);
         assert!((c.d_e_m - 0.5).abs() < 1e-9);
         assert_eq!(c.torques_nm, JointVector::zeros());
@@ -503,6 +573,7 @@ mod tests {
                     q_grasp: None,
                 },
             ],
+            task: None,
         };
         let input = CueInput {
             q: &q,
@@ -510,7 +581,14 @@ mod tests {
             world_from_hand: &hand,
             jac_tcp: &jac,
         };
-        let c = compute_cue(&model, &policy, &g, &mut CueMemory::default(), &input);
+        let c = compute_cue(
+            &model,
+            &mut crate::panda::Data::new(&model),
+            &policy,
+            &g,
+            &mut CueMemory::default(),
+            &input,
+        );
         let u = (hand.translation.vector - undesired.translation.vector).normalize();
         let rep = jac.fixed_rows::<3>(0).transpose() * u * (p.kr_nm * alpha(0.03, p.d_r_m));
         let want = -qd * p.kv_nm_s_per_rad - (q - q_d) * p.kp_nm_per_rad + rep;
@@ -540,23 +618,57 @@ mod tests {
             world_from_hand: &hand,
             jac_tcp: &jac,
         };
-        let mut mem = CueMemory { target: Some(0) };
+        let mut mem = CueMemory {
+            target: Some(0),
+            ..CueMemory::default()
+        };
         // Candidate 1 is nearer by 1 cm only: keep 0.
         let g = Guidance {
             grasps: vec![mk(0.05, 0), mk(0.04, 1)],
+            task: None,
         };
         assert_eq!(
-            compute_cue(&model, &policy, &g, &mut mem, &input).target,
+            compute_cue(
+                &model,
+                &mut crate::panda::Data::new(&model),
+                &policy,
+                &g,
+                &mut mem,
+                &input
+            )
+            .target,
             Some(0)
         );
         // Nearer by 3 cm: switch.
         let g = Guidance {
             grasps: vec![mk(0.05, 0), mk(0.02, 1)],
+            task: None,
         };
         assert_eq!(
-            compute_cue(&model, &policy, &g, &mut mem, &input).target,
+            compute_cue(
+                &model,
+                &mut crate::panda::Data::new(&model),
+                &policy,
+                &g,
+                &mut mem,
+                &input
+            )
+            .target,
             Some(1)
         );
+    }
+
+    #[test]
+    fn twin_angle_is_the_smaller_of_the_two_angles() {
+        // Against the definition: the angle to the candidate or to its half-turned twin.
+        for k in 0..200 {
+            let a = k as f64 * 0.37;
+            let c = UnitQuaternion::from_euler_angles(a.sin() * 3.0, (1.3 * a).cos(), 2.0 * a);
+            let h = UnitQuaternion::from_euler_angles((0.7 * a).cos() * 3.0, a.sin(), -a);
+            let twin = c * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+            let want = c.angle_to(&h).min(twin.angle_to(&h));
+            assert!((twin_angle(&c, &h) - want).abs() < 1e-12, "{k}");
+        }
     }
 
     #[test]

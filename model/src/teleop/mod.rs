@@ -5,8 +5,9 @@
 //!   dynamics compensation (seed 000 eqs. (5), (7), (8)); a 6-DoF impedance device with
 //!   Cartesian bilateral spring–damper coupling (seed 001 eqs. (1)–(3)); both arms integrated
 //!   with [`crate::panda::forward_dynamics`] (CRBA + Cholesky, RNEA for `c + g`, friction).
-//! - [`cue`]: the cue policies as values ([`cue::Policy`]): P1 (none) and P7 (HG-2, seed 000
-//!   eqs. (9)–(11)), with the zone function and the repulsion shaping.
+//! - [`cue`]: the cue policies as values ([`cue::Policy`]): P1 (none), P2–P6 (HG-1, [`hg1`]:
+//!   the gradient cue of eqs. (3)–(6) with eq. (12)'s projections, recomputed every tick) and
+//!   P7 (HG-2, seed 000 eqs. (9)–(11)), with the zone function and the repulsion shaping.
 //! - [`operator`]: the simulated operator (seeded, stochastic): intuitive first target,
 //!   minimum-jerk submovements timed by Fitts' law, hand impedance, reaction delay, motor
 //!   noise, re-targeting on a persistent cue, the grasp decision.
@@ -18,6 +19,7 @@
 
 pub mod cue;
 pub mod device;
+pub mod hg1;
 pub mod motion;
 pub mod operator;
 
