@@ -126,14 +126,14 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         report,
         "## Trials\n\nThe simulated operator at a Panda master (seed 000), reaching first for \
          the scenario's intuitive grasp; P1 without cues, P2–P6 with HG-1 (eqs. (3)–(6), \
-         (12)), P7 with HG-2 (eqs. (9)–(11)).\n\n{}",
+         (12)), P7 with HG-2 (eqs. (9)–(11)), P8/P9 with seed 001's guidance (P9 weighted by \
+         the post-grasp cost).\n\n{}",
         graspcue_analyze::trials::markdown(&trials)
     );
     let _ = writeln!(report, "## Verification\n\n```\n{verify_text}```\n");
     let _ = writeln!(
         report,
-        "## Not yet in the demo\n\nThe cue policies P8 and P9, the polars \
-         tables and figures, and the Rerun `.rrd` export arrive with later issues. The MCAP logs \
+        "## Not yet in the demo\n\nThe polars tables and figures, and the Rerun `.rrd` export arrive with later issues. The MCAP logs \
          above open directly in Rerun (`rerun FILE.mcap`) and Foxglove.\n"
     );
     let report_path = out.join("report.md");

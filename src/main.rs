@@ -115,7 +115,8 @@ enum Command {
         /// Scenario file (TOML).
         #[arg(long)]
         scenario: PathBuf,
-        /// Cue policy: P1 (no cues), P2–P6 (HG-1 with eq. (12)'s projections), P7 (HG-2).
+        /// Cue policy: P1 (no cues), P2–P6 (HG-1 with eq. (12)'s projections), P7 (HG-2), P8
+        /// (seed 001's guidance), P9 (P8 weighted by the post-grasp cost).
         #[arg(long)]
         policy: String,
         /// RNG seed (default: the scenario's `seed`): camera noise and the operator.
@@ -368,11 +369,10 @@ fn record(
                 UsageError(format!("--policy: {e}"))
             })?;
     let scenario = Scenario::load(scenario_path)?;
-    let policy = scenario.trial.policy(id).ok_or_else(|| {
-        UsageError(format!(
-            "--policy: {id} is not available yet (record runs P1 to P7)"
-        ))
-    })?;
+    let policy = scenario
+        .trial
+        .policy(id)
+        .ok_or_else(|| UsageError(format!("--policy: {id} is not available")))?;
     let seed = seed.unwrap_or(scenario.seed);
     let out = out
         .unwrap_or_else(|| PathBuf::from(format!("{}-{}-{}.mcap", scenario.file.name, id, seed)));
@@ -409,19 +409,7 @@ fn scenario_arg(arg: &str) -> PathBuf {
 fn parse_policies(s: &str) -> Result<Vec<graspcue_model::teleop::cue::PolicyId>> {
     use graspcue_model::teleop::cue::{Policy, PolicyId};
     if s.trim() == "all" {
-        let built: Vec<PolicyId> = PolicyId::ALL
-            .into_iter()
-            .filter(|p| Policy::with_defaults(*p).is_some())
-            .collect();
-        eprintln!(
-            "note: --policies all runs the policies built so far: {}",
-            built
-                .iter()
-                .map(|p| p.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        return Ok(built);
+        return Ok(PolicyId::ALL.to_vec());
     }
     let mut out = Vec::new();
     for part in s.split(',') {

@@ -81,7 +81,7 @@ fn record_prints_the_documented_json_fields() {
 
 #[test]
 fn an_unknown_policy_is_a_usage_error_and_writes_nothing() {
-    for policy in ["P10", "hg2", "P8"] {
+    for policy in ["P10", "hg2", "P0"] {
         let path = out(&format!("bad-{policy}.mcap"));
         let (code, _, err) = graspcue(&[
             "record",

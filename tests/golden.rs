@@ -108,8 +108,8 @@ fn golden_trial(file: &str, scenario: &str, policy: &str, seed: &str) -> String 
 
 #[test]
 fn golden_task1_hg2_trial_replays_identically() {
-    let report = golden_trial("task1-p7-seed16.mcap", "task1.toml", "P7", "16");
-    insta::assert_snapshot!("golden_task1_p7_seed16_report", report);
+    let report = golden_trial("task1-p7-seed18.mcap", "task1.toml", "P7", "18");
+    insta::assert_snapshot!("golden_task1_p7_seed18_report", report);
 }
 
 #[test]

@@ -226,7 +226,7 @@ fn every_trial_log_verifies_for_both_masters_and_policies() {
         (scenario_path("task2.toml"), "panda"),
         (imp_path.display().to_string(), "impedance"),
     ] {
-        for policy in ["P1", "P7"] {
+        for policy in ["P1", "P2", "P7", "P8", "P9"] {
             let out = out_dir().join(format!("verify-{tag}-{policy}.mcap"));
             let (code, stdout, err) = graspcue(&[
                 "record",
@@ -375,5 +375,42 @@ fn task2_with_hg1_the_operator_reaches_the_vertical_bar_more_often_than_without_
                 "{p}: {n} of 6 on the vertical bar, P1 {p1}: {vertical:?}"
             );
         }
+    }
+}
+
+#[test]
+fn p8_and_p9_guide_to_the_reranked_best_with_hysteresis() {
+    // The cue's target is the pool's best by eq. (13) (P9: weighted by H) when the guidance
+    // starts, and switches rarely (hysteresis) while the hand approaches.
+    let scenario = load("task2.toml");
+    for policy in [PolicyId::P8, PolicyId::P9] {
+        let out = out_dir().join(format!("t2-{policy}.mcap"));
+        let r = run(&scenario, policy, 2, &out);
+        assert!(r.time_to_grasp_secs.is_some(), "{policy}: {r:?}");
+        let log = read_file(&out).unwrap();
+        let cues: Vec<CueMsg> = log
+            .typed(&topics::CUE)
+            .into_iter()
+            .map(|(_, m)| m.unwrap())
+            .collect();
+        assert!(cues
+            .iter()
+            .all(|c| c.target_grasp >= 0 && c.policy == policy.as_str()));
+        let switches = cues
+            .windows(2)
+            .filter(|w| w[0].target_grasp != w[1].target_grasp)
+            .count();
+        assert!(
+            switches < 20,
+            "{policy}: {switches} target switches in {} ticks",
+            cues.len()
+        );
+        // The guidance acts (a force is felt) and no force is NaN.
+        assert!(cues
+            .iter()
+            .any(|c| c.cue_shaped[..3].iter().map(|x| x * x).sum::<f64>() > 0.25));
+        assert!(cues
+            .iter()
+            .all(|c| c.cue_shaped.iter().all(|x| x.is_finite())));
     }
 }

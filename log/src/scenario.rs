@@ -828,7 +828,7 @@ impl Scenario {
         }
         let (cameras, merge_voxel_m) = cameras(&v, file.camera.as_ref(), &scene)?;
         let locomo = locomo_params(&v, &file.locomo)?;
-        let trial = trial_setup(
+        let mut trial = trial_setup(
             &v,
             &TrialSections {
                 trial: file.trial.as_ref(),
@@ -839,15 +839,18 @@ impl Scenario {
             },
             &grasps,
         )?;
+        let rerank_distance = match file.locomo.rerank_distance {
+            RerankDistance::Translation => DistanceKind::Translation,
+            RerankDistance::DualQuaternion => DistanceKind::DualQuaternion,
+        };
+        // P8/P9 re-rank with the scenario's eq. (13) distance.
+        trial.guide.distance = rerank_distance;
         Ok(Scenario {
             trial,
             cameras,
             merge_voxel_m,
             locomo,
-            rerank_distance: match file.locomo.rerank_distance {
-                RerankDistance::Translation => DistanceKind::Translation,
-                RerankDistance::DualQuaternion => DistanceKind::DualQuaternion,
-            },
+            rerank_distance,
             seed: file.seed,
             path: path.to_path_buf(),
             text: text.to_string(),

@@ -18,7 +18,7 @@
 //! | `/grasps/ranking` | `graspcue_msgs/msg/GraspRanking` | on change | latched | pool with `R`, `R'`, `H`, class, collides, selected; raw count |
 //! | `/scene/markers` | `visualization_msgs/msg/MarkerArray` | on change | latched | table, obstacles, objects as markers |
 //! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach) |
-//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | every tick | volatile | shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach) |
+//! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | 100 Hz | volatile | shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach, `[log] series_period_secs`) |
 //! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made |
 //! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | 100 Hz | volatile | operator target, phase, hand reference, re-target count (during the reach, `[log] series_period_secs`) |
 //! | `/trial/events` | `graspcue_msgs/msg/TrialEvent` | per event | volatile | start, retarget, grasp, collision, ik_failure, timeout, success, end |
@@ -231,8 +231,8 @@ topics! {
     CUE: Cue = new("/cue"), Rate::EveryTick,
         "raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach)";
     /// `/cue/wrench`.
-    CUE_WRENCH: WrenchStamped = new("/cue/wrench"), Rate::EveryTick,
-        "shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach)";
+    CUE_WRENCH: WrenchStamped = new("/cue/wrench"), Rate::Hz(100.0),
+        "shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach, `[log] series_period_secs`)";
     /// `/cost`.
     COST: Cost = new("/cost"), Rate::PolicyUpdate,
         "`H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made";

@@ -51,6 +51,7 @@
 //! commit_distance_m = 0.02            # no re-targeting this close to the target
 //! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
+//! max_lead_m = 0.05                   # ... and puts the reference at most this far past the aim
 //!
 //! [policy.hg1]                        # HG-1, P2-P6 (seed 000 eqs. (3)-(6), (12))
 //! km = 0.01                           # K_m of eq. (6): N per unit of dH/dp
@@ -60,6 +61,14 @@
 //! d2_m = 0.3
 //! sigma_per_m2 = 500.0
 //! ik_iterations = 3                   # Gauss-Newton steps per sample and tick
+//!
+//! [policy.guide]                      # P8/P9 (seed 001 §III): guidance to the re-ranked best
+//! stiffness_n_per_m = 150.0           # spring toward the zero-force path
+//! damping_n_s_per_m = 8.0             # damping across it (none along it)
+//! stiffness_nm_per_rad = 3.0          # orientation alignment along the path
+//! damping_nm_s_per_rad = 0.2
+//! hysteresis = 0.15                   # a new best must beat the target's score by 15 %
+//! cost_weight = 3.0                   # P9: R'' = R' / (1 + w H_normalised)
 //!
 //! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
 //! kp_nm_per_rad = 4.0
@@ -78,8 +87,9 @@
 //! ```
 
 use crate::scenario::{NamedGrasp, ScenarioError, Validator};
-use graspcue_model::teleop::cue::{CueLaw, Hg2Params, Policy, PolicyId};
+use graspcue_model::teleop::cue::{CueLaw, Hg2Params, Policy, PolicyId, P9_COST_WEIGHT};
 use graspcue_model::teleop::device::{CartesianCoupling, ImpedanceDevice, JointTracking};
+use graspcue_model::teleop::guide::GuideParams;
 use graspcue_model::teleop::hg1::Hg1Params;
 use graspcue_model::teleop::operator::OperatorParams;
 use graspcue_model::teleop::{MasterKind, TrialParams};
@@ -179,6 +189,7 @@ section! {
         commit_distance_m: f64 => non_negative_one,
         settle_speed_m_per_s: f64 => positive_one,
         correction_gain: f64 => positive_one,
+        max_lead_m: f64 => non_negative_one,
     } extra {
         /// A `[[grasps]]` name: the first target is the pool candidate nearest it.
         intuitive_grasp: Option<String>,
@@ -213,6 +224,18 @@ section! {
         d2_m: f64 => positive_one,
         sigma_per_m2: f64 => non_negative_one,
         ik_iterations: usize => positive_one,
+    }
+}
+
+section! {
+    /// `[policy.guide]` (P8 and P9; `cost_weight` is P9's).
+    GuideSection => GuideParams {
+        stiffness_n_per_m: f64 => non_negative_one,
+        damping_n_s_per_m: f64 => non_negative_one,
+        stiffness_nm_per_rad: f64 => non_negative_one,
+        damping_nm_s_per_rad: f64 => non_negative_one,
+        hysteresis: f64 => non_negative_one,
+        cost_weight: f64 => non_negative_one,
     }
 }
 
@@ -296,6 +319,7 @@ impl Default for MasterSection {
 #[serde(deny_unknown_fields, default)]
 pub struct PolicySection {
     pub hg1: Hg1Section,
+    pub guide: GuideSection,
     pub p7: Hg2Section,
 }
 
@@ -337,6 +361,8 @@ pub struct TrialSetup {
     pub intuitive_grasp: Option<usize>,
     pub hg1: Hg1Params,
     pub hg2: Hg2Params,
+    /// P8/P9; `guide.cost_weight` is P9's (P8 re-ranks by eq. (13) alone).
+    pub guide: GuideParams,
     pub log: LogRates,
 }
 
@@ -351,6 +377,17 @@ impl TrialSetup {
                 *h = Hg1Params {
                     projection: h.projection,
                     ..self.hg1
+                }
+            }
+            CueLaw::Guide(g) => {
+                let cost_weight = if id == PolicyId::P9 {
+                    self.guide.cost_weight
+                } else {
+                    0.0
+                };
+                *g = GuideParams {
+                    cost_weight,
+                    ..self.guide
                 }
             }
             CueLaw::None => {}
@@ -386,7 +423,13 @@ pub(crate) fn trial_setup(
     }
     let mut hg2 = Hg2Params::default();
     let mut hg1 = Hg1Params::default();
+    let mut guide = GuideParams {
+        cost_weight: P9_COST_WEIGHT,
+        ..GuideParams::default()
+    };
     if let Some(p) = s.policy {
+        p.guide.check(v, "policy.guide")?;
+        p.guide.apply(&mut guide);
         p.hg1.check(v, "policy.hg1")?;
         p.hg1.apply(&mut hg1);
         if hg1.d2_m <= hg1.d1_m {
@@ -476,6 +519,7 @@ pub(crate) fn trial_setup(
         intuitive_grasp,
         hg1,
         hg2,
+        guide,
         log,
     })
 }

@@ -6,9 +6,9 @@
 //! `/master/joint_states` (the Panda master's joints, `effort` = informative torques; for the
 //! impedance device six axes `device_x` ... `device_rz` with position = translation and
 //! rotation vector, velocity = twist, effort = the cue wrench). Every tick of the reach phase:
-//! `/cue` and `/cue/wrench` (the shaped cue at the hand, in the TCP frame). At the log rates of
-//! the scenario's `[log]`: `/tf` (both arms, the object, the target grasp), and during the
-//! reach `/operator/intent` and `/series/*`. `/cost` and `/trial/events` when
+//! `/cue`. At the log rates of the scenario's `[log]`: `/tf` (both arms, the object, the target
+//! grasp), and during the reach `/cue/wrench` (the shaped cue at the hand, in the TCP frame),
+//! `/operator/intent` and `/series/*`. `/cost` and `/trial/events` when
 //! they happen. Messages are reused between ticks, so the per-tick cost is the encoding.
 
 use std::path::Path;
@@ -249,7 +249,8 @@ impl TrialLog {
             .write(&topics::SLAVE_JOINT_STATES, stamp_nanos, &self.slave_js)
     }
 
-    /// The cue, its wrench at the hand (rotated into the TCP frame) and the plot series.
+    /// The cue; on series ticks also its wrench at the hand (rotated into the TCP frame) and the
+    /// plot series.
     pub fn cue(
         &mut self,
         stamp_nanos: u64,
@@ -269,14 +270,16 @@ impl TrialLog {
         m.d_u_m = cue.d_u_m;
         m.target_grasp = index_i32(cue.target);
         self.w.write(&topics::CUE, stamp_nanos, &self.cue)?;
-        let r = world_from_hand.rotation.inverse();
-        let f = r * cue.wrench.fixed_rows::<3>(0).into_owned();
-        let t = r * cue.wrench.fixed_rows::<3>(3).into_owned();
-        self.wrench.header.stamp = crate::msgs::Time::from_nanos(stamp_nanos);
-        self.wrench.wrench.force = Vector3::new(f.x, f.y, f.z);
-        self.wrench.wrench.torque = Vector3::new(t.x, t.y, t.z);
-        self.w
-            .write(&topics::CUE_WRENCH, stamp_nanos, &self.wrench)?;
+        if write_series {
+            let r = world_from_hand.rotation.inverse();
+            let f = r * cue.wrench.fixed_rows::<3>(0).into_owned();
+            let t = r * cue.wrench.fixed_rows::<3>(3).into_owned();
+            self.wrench.header.stamp = crate::msgs::Time::from_nanos(stamp_nanos);
+            self.wrench.wrench.force = Vector3::new(f.x, f.y, f.z);
+            self.wrench.wrench.torque = Vector3::new(t.x, t.y, t.z);
+            self.w
+                .write(&topics::CUE_WRENCH, stamp_nanos, &self.wrench)?;
+        }
         if write_series {
             let values = [
                 cue.wrench.fixed_rows::<3>(0).norm(),

@@ -19,7 +19,7 @@ use graspcue_model::panda::{fk, Data, JointVector, Model};
 use graspcue_model::teleop::cue::{Policy, PolicyId};
 use graspcue_record::grasps::{plan_grasps, GraspPlan};
 use graspcue_record::trial::{
-    master_layout, policy_metadata, run_trial, Outcome, TrialInput, TrialResult,
+    master_layout, run_trial, trial_log_header, Outcome, TrialInput, TrialResult,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -35,7 +35,7 @@ const SCENARIO: &str = concat!(
 const SEED: u64 = 7;
 const TRIAL_SECS: f64 = 20.0;
 
-/// The log header as `record_trial` builds it (record/src/trial.rs).
+/// The log header as `record_trial` builds it.
 fn header(
     scenario: &Scenario,
     path: &Path,
@@ -43,18 +43,7 @@ fn header(
     policy: &Policy,
     seed: u64,
 ) -> GraspLogInput {
-    let mut header = plan.log_input(scenario, path, seed, 0.0).unwrap();
-    header.transforms = None;
-    header.run.policy = policy.id.to_string();
-    header.run.extra.insert("command".into(), "record".into());
-    header
-        .run
-        .extra
-        .insert("master".into(), scenario.trial.master.as_str().into());
-    for (k, v) in policy_metadata(policy) {
-        header.run.extra.insert(k, v);
-    }
-    header
+    trial_log_header(scenario, path, plan, policy, seed).unwrap()
 }
 
 /// One trial into a fresh log at `out`, finished.

@@ -146,9 +146,23 @@ pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
             .collect(),
         cost: scenario.cost,
     };
+    let costs = crate::grasps::class_costs(&plan.evaluations);
+    let pool = plan
+        .candidates
+        .iter()
+        .enumerate()
+        .map(|(i, c)| graspcue_model::teleop::guide::PoolGrasp {
+            index: i,
+            world_from_grasp: c.world_from_grasp,
+            world_from_pregrasp: c.world_from_pregrasp,
+            score: c.score,
+            cost_h: costs[i].unwrap_or(f64::NAN),
+        })
+        .collect();
     Guidance {
         grasps,
         task: Some(task_guidance),
+        pool,
     }
 }
 
@@ -892,6 +906,17 @@ pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
     use graspcue_model::teleop::cue::CueLaw;
     match &policy.law {
         CueLaw::None => Vec::new(),
+        CueLaw::Guide(g) => [
+            ("stiffness_n_per_m", g.stiffness_n_per_m),
+            ("damping_n_s_per_m", g.damping_n_s_per_m),
+            ("stiffness_nm_per_rad", g.stiffness_nm_per_rad),
+            ("damping_nm_s_per_rad", g.damping_nm_s_per_rad),
+            ("hysteresis", g.hysteresis),
+            ("cost_weight", g.cost_weight),
+        ]
+        .iter()
+        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
+        .collect(),
         CueLaw::Hg1(h) => [
             ("km", h.km),
             ("damping_n_s_per_m", h.damping_n_s_per_m),
@@ -940,6 +965,31 @@ pub fn record_trial(
     record_trial_with_plan(scenario, scenario_path, &plan, policy, seed, out, stop)
 }
 
+/// The header of a trial log: the plan's grasp-log header without its planning-time `/tf`,
+/// with the policy, its parameters, the master and `command = record` in the run metadata.
+pub fn trial_log_header(
+    scenario: &Scenario,
+    scenario_path: &Path,
+    plan: &GraspPlan,
+    policy: &Policy,
+    seed: u64,
+) -> Result<graspcue_log::grasp_log::GraspLogInput, RecordError> {
+    let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
+    // The loop writes /tf from its first tick (fingers open); the planning-time frames would
+    // duplicate t = 0 with the fingers half closed.
+    header.transforms = None;
+    header.run.policy = policy.id.to_string();
+    header.run.extra.insert("command".into(), "record".into());
+    header
+        .run
+        .extra
+        .insert("master".into(), scenario.trial.master.as_str().into());
+    for (k, v) in policy_metadata(policy) {
+        header.run.extra.insert(k, v);
+    }
+    Ok(header)
+}
+
 /// [`record_trial`] with the plan of `(scenario, seed)` made beforehand (a study shares one
 /// plan between the policies of a seed; the log is the same byte for byte).
 pub fn record_trial_with_plan(
@@ -951,19 +1001,7 @@ pub fn record_trial_with_plan(
     out: &Path,
     stop: &AtomicBool,
 ) -> Result<(TrialResult, WriteSummary), RecordError> {
-    let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
-    // The loop writes /tf from its first tick (fingers open); the planning-time frames would
-    // duplicate t = 0 with the fingers half closed.
-    header.transforms = None;
-    header.run.policy = policy.id.to_string();
-    header.run.extra.insert("command".into(), "record".into());
-    header
-        .run
-        .extra
-        .insert("master".into(), scenario.trial.master.as_str().into());
-    for (k, v) in policy_metadata(&policy) {
-        header.run.extra.insert(k, v);
-    }
+    let header = trial_log_header(scenario, scenario_path, plan, &policy, seed)?;
     let mut log = TrialLog::create(
         out,
         &WriterOptions::default(),

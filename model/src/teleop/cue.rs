@@ -23,6 +23,7 @@
 //! 7a/7c). The equivalent wrench at the hand is `W = J⁺ᵀ tau`.
 
 use super::device::pseudo_inverse_transpose;
+use super::guide::{guide_cue, GuideMemory, GuideParams, PoolGrasp};
 use super::hg1::{hg1_cue, Hg1Memory, Hg1Params, Hg1Task, Projection};
 use super::Vector6;
 use crate::panda::{Data, Jacobian, JointVector, Model};
@@ -145,6 +146,8 @@ pub enum CueLaw {
     Hg1(Hg1Params),
     /// P7: HG-2.
     Hg2(Hg2Params),
+    /// P8 (`cost_weight = 0`) and P9: seed 001's guidance toward the best re-ranked grasp.
+    Guide(GuideParams),
 }
 
 /// A policy: its id and its law with parameters.
@@ -171,11 +174,19 @@ impl Policy {
             PolicyId::P5 => hg1(Projection::AttractiveAlongVelocity),
             PolicyId::P6 => hg1(Projection::CancelAlongVelocity),
             PolicyId::P7 => CueLaw::Hg2(Hg2Params::default()),
-            _ => return None,
+            PolicyId::P8 => CueLaw::Guide(GuideParams::default()),
+            PolicyId::P9 => CueLaw::Guide(GuideParams {
+                cost_weight: P9_COST_WEIGHT,
+                ..GuideParams::default()
+            }),
         };
         Some(Policy { id, law })
     }
 }
+
+/// P9's default weight of the post-grasp cost in the re-ranking: the costliest grasp's score is
+/// divided by `1 + 3 = 4`.
+pub const P9_COST_WEIGHT: f64 = 3.0;
 
 /// A pool candidate as the cue laws see it.
 #[derive(Clone, Debug, PartialEq)]
@@ -195,6 +206,8 @@ pub struct GuidanceGrasp {
 pub struct Guidance {
     pub grasps: Vec<GuidanceGrasp>,
     pub task: Option<Hg1Task>,
+    /// The whole pool, every object (P8/P9 re-rank it every cycle).
+    pub pool: Vec<PoolGrasp>,
 }
 
 /// The policy's memory between ticks.
@@ -204,6 +217,8 @@ pub struct CueMemory {
     pub target: Option<usize>,
     /// HG-1's path continuation.
     pub hg1: Hg1Memory,
+    /// P8/P9's target and path.
+    pub guide: GuideMemory,
 }
 
 /// The zones of seed 000 §II.C.
@@ -328,7 +343,9 @@ pub fn compute_cue(
     let hand = input.world_from_hand.translation.vector;
     let weight = match &policy.law {
         CueLaw::Hg2(p) => p.rotation_weight_m_per_rad,
-        CueLaw::None | CueLaw::Hg1(_) => Hg2Params::default().rotation_weight_m_per_rad,
+        CueLaw::None | CueLaw::Hg1(_) | CueLaw::Guide(_) => {
+            Hg2Params::default().rotation_weight_m_per_rad
+        }
     };
     let pose_distance = |g: &GuidanceGrasp| {
         distance(&g.world_from_grasp, &hand)
@@ -354,7 +371,7 @@ pub fn compute_cue(
     }
     let margin = match &policy.law {
         CueLaw::Hg2(p) => p.switch_margin_m,
-        CueLaw::None | CueLaw::Hg1(_) => 0.0,
+        CueLaw::None | CueLaw::Hg1(_) | CueLaw::Guide(_) => 0.0,
     };
     let target = match (memory.target, best_desired) {
         (Some(t), Some((b, db))) if t < guidance.grasps.len() && guidance.grasps[t].desired => {
@@ -409,6 +426,24 @@ pub fn compute_cue(
         cue.raw_torques_nm = input.jac_tcp.transpose() * h.raw_wrench;
         cue.torques_nm = input.jac_tcp.transpose() * h.wrench;
         cue.cost = Some((h.cost_h, h.gradient_object, h.gradient_base));
+        return cue;
+    }
+    if let CueLaw::Guide(p) = &policy.law {
+        let twist: Vector6 = input.jac_tcp * input.qd;
+        let g = guide_cue(
+            p,
+            &guidance.pool,
+            &mut memory.guide,
+            input.world_from_hand,
+            &twist,
+        );
+        cue.f = 1.0;
+        cue.raw_wrench = g.wrench;
+        cue.wrench = g.wrench;
+        cue.raw_torques_nm = input.jac_tcp.transpose() * g.wrench;
+        cue.torques_nm = cue.raw_torques_nm;
+        cue.d_e_m = g.to_target_m;
+        cue.target = g.target;
         return cue;
     }
     let CueLaw::Hg2(p) = &policy.law else {
@@ -501,6 +536,7 @@ mod tests {
                 q_grasp: Some(q),
             }],
             task: None,
+            pool: Vec::new(),
         };
         let mut mem = CueMemory::default();
         let zero = JointVector::zeros();
@@ -530,6 +566,7 @@ mod tests {
                 q_grasp: Some(q + JointVector::repeat(0.3)),
             }],
             task: None,
+            pool: Vec::new(),
         };
         let c = compute_cue(
             &model,
@@ -574,6 +611,7 @@ mod tests {
                 },
             ],
             task: None,
+            pool: Vec::new(),
         };
         let input = CueInput {
             q: &q,
@@ -626,6 +664,7 @@ mod tests {
         let g = Guidance {
             grasps: vec![mk(0.05, 0), mk(0.04, 1)],
             task: None,
+            pool: Vec::new(),
         };
         assert_eq!(
             compute_cue(
@@ -643,6 +682,7 @@ mod tests {
         let g = Guidance {
             grasps: vec![mk(0.05, 0), mk(0.02, 1)],
             task: None,
+            pool: Vec::new(),
         };
         assert_eq!(
             compute_cue(

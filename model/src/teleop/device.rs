@@ -72,6 +72,22 @@ pub fn integrate(model: &Model, state: &mut ArmState, qdd: &JointVector, dt_secs
     }
 }
 
+/// Width of the band inside each joint limit where the master's controller pushes back, rad.
+pub const SOFT_LIMIT_BAND_RAD: f64 = 0.2;
+/// Stiffness of that push, N·m/rad.
+pub const SOFT_LIMIT_STIFFNESS_NM_PER_RAD: f64 = 40.0;
+
+/// The master controller's joint-limit avoidance: a spring pushing each joint out of the band
+/// `SOFT_LIMIT_BAND_RAD` inside its limits (the Panda's own controller refuses to be driven
+/// into its limits; a hand pushing an arm onto its hard stops makes it flail).
+pub fn soft_limit_torque(model: &Model, q: &JointVector) -> JointVector {
+    JointVector::from_fn(|i, _| {
+        let lo = model.q_min_rad[i] + SOFT_LIMIT_BAND_RAD - q[i];
+        let hi = q[i] - (model.q_max_rad[i] - SOFT_LIMIT_BAND_RAD);
+        SOFT_LIMIT_STIFFNESS_NM_PER_RAD * (lo.max(0.0) - hi.max(0.0))
+    })
+}
+
 /// The inertia the operator's hand adds at the TCP: `J_vᵀ m_h J_v` (a point mass).
 pub fn hand_inertia(jac_tcp: &Jacobian, hand_mass_kg: f64) -> MassMatrix {
     let jv = jac_tcp.fixed_rows::<3>(0);
@@ -90,7 +106,8 @@ pub struct PandaMasterTorques {
 /// One step of the Panda master (seed 000 eqs. (5), (7), (8)): the operator's wrench `hand_wrench`
 /// at the TCP (base frame) and the informative torques `tau_info` move the compensated arm.
 /// `jac_tcp` is the TCP Jacobian at `state.q`. The controller adds a joint damping
-/// `-D qd` (0 for the bare eq. (8) compensation).
+/// `-D qd` (0 for the bare eq. (8) compensation) and the joint-limit avoidance
+/// [`soft_limit_torque`].
 #[allow(clippy::too_many_arguments)]
 pub fn panda_master_step(
     model: &Model,
@@ -106,7 +123,8 @@ pub fn panda_master_step(
     let bias = rnea(model, data, &state.q, &state.qd, &JointVector::zeros());
     // Eq. (8)'s estimate from our RNEA, and the compliant controller's joint damping (part of
     // eq. (5)'s control torque, what makes the master "feel like a haptic device").
-    let compensation = bias - state.qd * joint_damping_nm_s_per_rad;
+    let compensation =
+        bias - state.qd * joint_damping_nm_s_per_rad + soft_limit_torque(model, &state.q);
     let hand = jac_tcp.transpose() * hand_wrench;
     let tau_motor = saturate(model, &(compensation + tau_info));
     let m = crba(model, data, &state.q) + hand_inertia(jac_tcp, hand_mass_kg);
@@ -453,6 +471,23 @@ mod tests {
         assert!((s.qd - want).amax() < 1e-12, "{} vs {}", s.qd, want);
         // Without compensation the arm would fall: gravity is large against these torques.
         assert!(gravity(&model, &mut data, &q).amax() > 10.0);
+    }
+
+    #[test]
+    fn soft_limits_push_only_inside_the_band() {
+        let model = Model::panda_with_hand();
+        assert_eq!(
+            soft_limit_torque(&model, &Model::q_ready()),
+            JointVector::zeros()
+        );
+        let mut q = Model::q_ready();
+        q[3] = model.q_min_rad[3] + 0.05;
+        let t = soft_limit_torque(&model, &q);
+        assert!(
+            (t[3] - SOFT_LIMIT_STIFFNESS_NM_PER_RAD * (SOFT_LIMIT_BAND_RAD - 0.05)).abs() < 1e-12
+        );
+        q[5] = model.q_max_rad[5] - 0.1;
+        assert!(soft_limit_torque(&model, &q)[5] < 0.0);
     }
 
     #[test]

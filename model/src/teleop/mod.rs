@@ -7,7 +7,9 @@
 //!   with [`crate::panda::forward_dynamics`] (CRBA + Cholesky, RNEA for `c + g`, friction).
 //! - [`cue`]: the cue policies as values ([`cue::Policy`]): P1 (none), P2–P6 (HG-1, [`hg1`]:
 //!   the gradient cue of eqs. (3)–(6) with eq. (12)'s projections, recomputed every tick) and
-//!   P7 (HG-2, seed 000 eqs. (9)–(11)), with the zone function and the repulsion shaping.
+//!   P7 (HG-2, seed 000 eqs. (9)–(11)), with the zone function and the repulsion shaping, and
+//!   P8/P9 ([`guide`]: seed 001's re-ranking every cycle, a zero-force path to the target's
+//!   pre-grasp and grasp, orientation alignment; P9 weights the ranking by the post-grasp cost).
 //! - [`operator`]: the simulated operator (seeded, stochastic): intuitive first target,
 //!   minimum-jerk submovements timed by Fitts' law, hand impedance, reaction delay, motor
 //!   noise, re-targeting on a persistent cue, the grasp decision.
@@ -19,6 +21,7 @@
 
 pub mod cue;
 pub mod device;
+pub mod guide;
 pub mod hg1;
 pub mod motion;
 pub mod operator;

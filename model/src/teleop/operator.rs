@@ -91,6 +91,8 @@ pub struct OperatorParams {
     /// Fraction of the seen error a correction removes (below 1, corrections do not overshoot
     /// through the reaction delay).
     pub correction_gain: f64,
+    /// The furthest a correction puts the reference from the aim, m.
+    pub max_lead_m: f64,
 }
 
 impl Default for OperatorParams {
@@ -122,6 +124,7 @@ impl Default for OperatorParams {
             commit_distance_m: 0.02,
             settle_speed_m_per_s: 0.05,
             correction_gain: 0.8,
+            max_lead_m: 0.05,
         }
     }
 }
@@ -352,8 +355,15 @@ impl Operator {
         let p = &self.params;
         let noise_p = gaussian_vector(rng, p.endpoint_noise_ratio * amplitude);
         let noise_r = gaussian_vector(rng, p.endpoint_noise_ratio * angle);
+        // A person leans into a spring but does not push the hand's reference ever further
+        // from the target: the reference leads the aim by at most `max_lead_m`.
+        let mut goal_p = now.translation.vector + shift;
+        let lead = goal_p - aim.translation.vector;
+        if lead.norm() > p.max_lead_m {
+            goal_p = aim.translation.vector + lead * (p.max_lead_m / lead.norm());
+        }
         let goal = Isometry3::from_parts(
-            Translation3::from(now.translation.vector + shift + noise_p),
+            Translation3::from(goal_p + noise_p),
             UnitQuaternion::from_scaled_axis(turn + noise_r) * now.rotation,
         );
         let width = 2.0

@@ -1,0 +1,357 @@
+//! Seed 001 §III (P8) and its collision-aware variant (P9): virtual force guidance toward the
+//! best re-ranked grasp.
+//!
+//! Every cycle the pool is re-ranked by eq. (13) from the hand's pose (P9: further weighted by
+//! the post-grasp cost, [`crate::locomo::rerank_with_cost`]); the best candidate becomes the
+//! target, switching only when another one's score exceeds the target's by a relative margin
+//! (hysteresis, so the guidance does not chatter). On a switch a zero-force path is laid from
+//! the hand to the target's pre-grasp pose and on to its grasp pose. The guidance force is a
+//! spring–damper toward the nearest point of that path, with no force (and no damping) along
+//! it: `F = K (c - p) - D (v - (v·t) t)`, `c` the nearest point, `t` the path's tangent there.
+//!
+//! Orientation: seed 001 aligns the tool automatically while the master drives the position.
+//! With a master whose joints are the slave's (the Panda of seed 000) the orientation cannot be
+//! set behind the operator's back, so graspcue renders the alignment as a rotational
+//! spring–damper toward the orientation interpolated along the path (the start orientation
+//! slerped to the target's, up to its finger-swapped twin, by the progress along the path),
+//! for both masters alike.
+
+use super::Vector6;
+use crate::locomo::{rerank_poses, DistanceKind};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use std::f64::consts::PI;
+
+/// Parameters of P8/P9.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideParams {
+    /// Spring toward the path, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Damping of the velocity across the path, N·s/m.
+    pub damping_n_s_per_m: f64,
+    /// Orientation alignment spring, N·m/rad.
+    pub stiffness_nm_per_rad: f64,
+    /// Orientation alignment damping, N·m·s/rad.
+    pub damping_nm_s_per_rad: f64,
+    /// A new best replaces the target only when its score exceeds the target's by this
+    /// fraction.
+    pub hysteresis: f64,
+    /// P9's weight of the post-grasp cost in the re-ranking (0: eq. (13) alone, P8).
+    pub cost_weight: f64,
+    /// The distance of eq. (13).
+    pub distance: DistanceKind,
+}
+
+impl Default for GuideParams {
+    fn default() -> Self {
+        GuideParams {
+            stiffness_n_per_m: 150.0,
+            damping_n_s_per_m: 8.0,
+            stiffness_nm_per_rad: 3.0,
+            damping_nm_s_per_rad: 0.2,
+            hysteresis: 0.15,
+            cost_weight: 0.0,
+            distance: DistanceKind::Translation,
+        }
+    }
+}
+
+/// A pool candidate as the guidance sees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoolGrasp {
+    pub index: usize,
+    pub world_from_grasp: Isometry3<f64>,
+    pub world_from_pregrasp: Isometry3<f64>,
+    /// LoCoMo's `R` (eq. (11)).
+    pub score: f64,
+    /// The post-grasp cost `H` (infinite when its path is not clean; NaN when unknown).
+    pub cost_h: f64,
+}
+
+/// The guidance's memory: the target and its path.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GuideMemory {
+    /// Position in the pool of the target.
+    pub target: Option<usize>,
+    /// The path: the hand when the target was chosen, the pre-grasp, the grasp.
+    pub path: [Vector3<f64>; 3],
+    pub start_rotation: UnitQuaternion<f64>,
+    pub target_rotation: UnitQuaternion<f64>,
+    /// Target switches so far.
+    pub switches: u32,
+}
+
+/// One cycle's guidance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideCue {
+    pub wrench: Vector6,
+    /// Pool index of the target.
+    pub target: Option<usize>,
+    /// Distance from the hand to the path, m.
+    pub off_path_m: f64,
+    /// Distance from the hand to the target grasp, m.
+    pub to_target_m: f64,
+    /// The target's re-ranked score.
+    pub score: f64,
+}
+
+/// The point of the polyline `path` nearest `p`: (point, unit tangent, arc length to it, total
+/// length).
+pub fn nearest_on_path(
+    path: &[Vector3<f64>],
+    p: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>, f64, f64) {
+    let mut best = (path[0], Vector3::zeros(), 0.0, f64::INFINITY);
+    let mut walked = 0.0;
+    for w in path.windows(2) {
+        let seg = w[1] - w[0];
+        let len = seg.norm();
+        if len < 1e-12 {
+            continue;
+        }
+        let t = seg / len;
+        let s = (p - w[0]).dot(&t).clamp(0.0, len);
+        let c = w[0] + t * s;
+        let d = (p - c).norm();
+        if d < best.3 {
+            best = (c, t, walked + s, d);
+        }
+        walked += len;
+    }
+    (best.0, best.1, best.2, walked)
+}
+
+/// The guidance at the hand pose `world_from_hand` moving with `twist` (base frame).
+pub fn guide_cue(
+    params: &GuideParams,
+    pool: &[PoolGrasp],
+    memory: &mut GuideMemory,
+    world_from_hand: &Isometry3<f64>,
+    twist: &Vector6,
+) -> GuideCue {
+    let none = GuideCue {
+        wrench: Vector6::zeros(),
+        target: None,
+        off_path_m: f64::INFINITY,
+        to_target_m: f64::INFINITY,
+        score: 0.0,
+    };
+    if pool.is_empty() {
+        return none;
+    }
+    let poses: Vec<Isometry3<f64>> = pool.iter().map(|g| g.world_from_grasp).collect();
+    let scores: Vec<f64> = pool.iter().map(|g| g.score).collect();
+    let Ok(mut ranked) = rerank_poses(&poses, &scores, world_from_hand, params.distance) else {
+        return none;
+    };
+    if params.cost_weight > 0.0 {
+        // P9: R'' = R' / (1 + w Ĥ), Ĥ the cost normalised over the pool (infinite: 1).
+        let finite = pool.iter().map(|g| g.cost_h).filter(|h| h.is_finite());
+        let h_min = finite.clone().fold(f64::INFINITY, f64::min);
+        let h_max = finite.fold(f64::NEG_INFINITY, f64::max);
+        for (s, g) in ranked.scores.iter_mut().zip(pool) {
+            let hn = if g.cost_h.is_nan() {
+                0.0
+            } else if !g.cost_h.is_finite() {
+                1.0
+            } else if h_max > h_min {
+                (g.cost_h - h_min) / (h_max - h_min)
+            } else {
+                0.0
+            };
+            *s /= 1.0 + params.cost_weight * hn;
+        }
+    }
+    let best = ranked
+        .scores
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, _)| k);
+    let Some(best) = best else {
+        return none;
+    };
+    let switch = match memory.target {
+        None => true,
+        Some(t) => t != best && ranked.scores[best] > ranked.scores[t] * (1.0 + params.hysteresis),
+    };
+    let hand = world_from_hand.translation.vector;
+    if switch {
+        let g = &pool[best];
+        memory.target = Some(best);
+        memory.path = [
+            hand,
+            g.world_from_pregrasp.translation.vector,
+            g.world_from_grasp.translation.vector,
+        ];
+        memory.start_rotation = world_from_hand.rotation;
+        let twin =
+            g.world_from_grasp.rotation * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+        memory.target_rotation = if twin.angle_to(&world_from_hand.rotation)
+            < g.world_from_grasp
+                .rotation
+                .angle_to(&world_from_hand.rotation)
+        {
+            twin
+        } else {
+            g.world_from_grasp.rotation
+        };
+        memory.switches += 1;
+    }
+    let t = memory.target.unwrap_or(best);
+    let (c, tangent, s, total) = nearest_on_path(&memory.path, &hand);
+    let v = twist.fixed_rows::<3>(0).into_owned();
+    let across = v - tangent * v.dot(&tangent);
+    let force = (c - hand) * params.stiffness_n_per_m - across * params.damping_n_s_per_m;
+    let progress = if total > 1e-9 {
+        (s / total).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let aim = memory
+        .start_rotation
+        .slerp(&memory.target_rotation, progress);
+    let turn = (aim * world_from_hand.rotation.inverse()).scaled_axis();
+    let w = twist.fixed_rows::<3>(3).into_owned();
+    let torque = turn * params.stiffness_nm_per_rad - w * params.damping_nm_s_per_rad;
+    GuideCue {
+        wrench: Vector6::new(force.x, force.y, force.z, torque.x, torque.y, torque.z),
+        target: Some(pool[t].index),
+        off_path_m: (hand - c).norm(),
+        to_target_m: (pool[t].world_from_grasp.translation.vector - hand).norm(),
+        score: ranked.scores[t],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grasp(index: usize, x: f64, y: f64, score: f64, cost_h: f64) -> PoolGrasp {
+        let g = Isometry3::from_parts(
+            nalgebra::Translation3::new(x, y, 0.02),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        PoolGrasp {
+            index,
+            world_from_grasp: g,
+            world_from_pregrasp: g * Isometry3::translation(0.0, 0.0, -0.06),
+            score,
+            cost_h,
+        }
+    }
+
+    #[test]
+    fn no_force_along_the_path_and_a_spring_across_it() {
+        let p = GuideParams::default();
+        let pool = vec![grasp(0, 0.6, 0.0, 1.0, 1.0)];
+        let start = Isometry3::from_parts(
+            nalgebra::Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let mut m = GuideMemory::default();
+        let c = guide_cue(&p, &pool, &mut m, &start, &Vector6::zeros());
+        assert_eq!(c.target, Some(0));
+        // On the path at its start, at rest: no force.
+        assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-12);
+        // Moving along the path: no damping either.
+        let along = (m.path[1] - m.path[0]).normalize() * 0.3;
+        let tw = Vector6::new(along.x, along.y, along.z, 0.0, 0.0, 0.0);
+        let c = guide_cue(&p, &pool, &mut m, &start, &tw);
+        assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-9);
+        // 1 cm off the path: pulled back by K · 1 cm.
+        let off = Isometry3::translation(0.0, 0.01, 0.0) * start;
+        let c = guide_cue(&p, &pool, &mut m, &off, &Vector6::zeros());
+        assert!(
+            (c.wrench[1] + 0.01 * p.stiffness_n_per_m).abs() < 1e-9,
+            "{}",
+            c.wrench
+        );
+        assert!((c.off_path_m - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_target_switches_only_past_the_hysteresis() {
+        let p = GuideParams::default();
+        let hand = Isometry3::translation(0.5, 0.0, 0.3);
+        let mut m = GuideMemory::default();
+        let pool = vec![
+            grasp(0, 0.6, 0.0, 1.0, 1.0),
+            grasp(1, 0.6, 0.1, 1.05, 1.0),
+            grasp(2, 0.9, 0.5, 0.1, 1.0),
+        ];
+        let c = guide_cue(&p, &pool, &mut m, &hand, &Vector6::zeros());
+        let first = c.target;
+        // A candidate 5 % better does not take over.
+        let mut pool2 = pool.clone();
+        if first == Some(0) {
+            pool2[1].score = 1.1;
+        } else {
+            pool2[0].score = 1.1;
+        }
+        assert_eq!(
+            guide_cue(&p, &pool2, &mut m, &hand, &Vector6::zeros()).target,
+            first
+        );
+        // One twice as good does.
+        let other = if first == Some(0) { 1 } else { 0 };
+        pool2[other].score = 3.0;
+        assert_eq!(
+            guide_cue(&p, &pool2, &mut m, &hand, &Vector6::zeros()).target,
+            Some(other)
+        );
+        assert_eq!(m.switches, 2);
+    }
+
+    #[test]
+    fn the_cost_weight_turns_away_from_a_colliding_grasp() {
+        let hand = Isometry3::translation(0.6, 0.0, 0.3);
+        // Equal scores and distances; one candidate's post-grasp cost is the pool's worst.
+        let pool = vec![
+            grasp(0, 0.6, 0.05, 1.0, 300.0),
+            grasp(1, 0.6, -0.05, 1.0, 100.0),
+        ];
+        let mut p8 = GuideParams::default();
+        p8.hysteresis = 0.0;
+        let p9 = GuideParams {
+            cost_weight: 2.0,
+            ..p8
+        };
+        let c9 = guide_cue(
+            &p9,
+            &pool,
+            &mut GuideMemory::default(),
+            &hand,
+            &Vector6::zeros(),
+        );
+        assert_eq!(c9.target, Some(1));
+        let pool_swapped = vec![
+            grasp(0, 0.6, 0.05, 1.0, 100.0),
+            grasp(1, 0.6, -0.05, 1.0, 300.0),
+        ];
+        let c9 = guide_cue(
+            &p9,
+            &pool_swapped,
+            &mut GuideMemory::default(),
+            &hand,
+            &Vector6::zeros(),
+        );
+        assert_eq!(c9.target, Some(0));
+    }
+
+    #[test]
+    fn nearest_point_on_a_polyline() {
+        let path = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(1.0, 1.0, 0.0),
+        ];
+        let (c, t, s, total) = nearest_on_path(&path, &Vector3::new(0.5, 0.2, 0.0));
+        assert_eq!(c, Vector3::new(0.5, 0.0, 0.0));
+        assert_eq!(t, Vector3::x());
+        assert!((s - 0.5).abs() < 1e-12 && (total - 2.0).abs() < 1e-12);
+        let (c, _, s, _) = nearest_on_path(&path, &Vector3::new(1.3, 0.7, 0.0));
+        assert_eq!(c, Vector3::new(1.0, 0.7, 0.0));
+        assert!((s - 1.7).abs() < 1e-12);
+    }
+}
