@@ -117,3 +117,9 @@ fn golden_task2_no_cue_trial_replays_identically() {
     let report = golden_trial("task2-p1-seed2.mcap", "task2.toml", "P1", "2");
     insta::assert_snapshot!("golden_task2_p1_seed2_report", report);
 }
+
+#[test]
+fn golden_task2_hg1_trial_replays_identically() {
+    let report = golden_trial("task2-p2-seed6.mcap", "task2.toml", "P2", "6");
+    insta::assert_snapshot!("golden_task2_p2_seed6_report", report);
+}
