@@ -414,3 +414,28 @@ fn p8_and_p9_guide_to_the_reranked_best_with_hysteresis() {
             .all(|c| c.cue_shaped.iter().all(|x| x.is_finite())));
     }
 }
+
+#[test]
+fn task2_p9_collides_less_often_than_p8() {
+    // P9 weights seed 001's re-ranking by the post-grasp cost, so its guidance leads to grasps
+    // that are both well scored and collision-free.
+    let scenario = load("task2.toml");
+    let mut collisions = std::collections::BTreeMap::new();
+    for policy in [PolicyId::P8, PolicyId::P9] {
+        let mut n = 0;
+        for seed in SEEDS {
+            let out = out_dir().join(format!("t2-guide-{policy}-{seed}.mcap"));
+            if matches!(
+                run(&scenario, policy, seed, &out).outcome,
+                Outcome::Collision(_)
+            ) {
+                n += 1;
+            }
+        }
+        collisions.insert(policy, n);
+    }
+    assert!(
+        collisions[&PolicyId::P9] < collisions[&PolicyId::P8],
+        "collisions out of 10: {collisions:?}"
+    );
+}

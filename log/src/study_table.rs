@@ -6,7 +6,7 @@ use crate::trial_report::TrialReport;
 use std::fmt::Write as _;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 18] = [
     "task",
     "policy",
     "master",
@@ -22,6 +22,8 @@ pub const COLUMNS: [&str; 16] = [
     "collision_obstacle",
     "collision_time_secs",
     "retargets",
+    "hand_path_m",
+    "sim_secs",
     "log",
 ];
 
@@ -70,6 +72,8 @@ pub fn trials_csv(reports: &[TrialReport]) -> String {
             c.map(|c| field(&c.obstacle)).unwrap_or_default(),
             c.map(|c| num(c.time_secs)).unwrap_or_default(),
             r.retargets.to_string(),
+            num(r.hand_path_m),
+            num(r.sim_secs),
             field(&r.log),
         ];
         let _ = writeln!(s, "{}", row.join(","));
@@ -113,7 +117,7 @@ mod tests {
         assert_eq!(lines[0], COLUMNS.join(","));
         assert_eq!(
             lines[1],
-            "task2,P1,panda,3,collision,6.5,,h,undesired,inf,140.25,panda_hand/palm,\"wall, east\",8.75,0,out/a.mcap"
+            "task2,P1,panda,3,collision,6.5,,h,undesired,inf,140.25,panda_hand/palm,\"wall, east\",8.75,0,0.8,9,out/a.mcap"
         );
     }
 }

@@ -68,7 +68,7 @@
 //! stiffness_nm_per_rad = 3.0          # orientation alignment along the path
 //! damping_nm_s_per_rad = 0.2
 //! hysteresis = 0.15                   # a new best must beat the target's score by 15 %
-//! cost_weight = 3.0                   # P9: R'' = R' / (1 + w H_normalised)
+//! cost_weight = 30.0                  # P9: R'' = R' / (1 + w H_normalised)
 //!
 //! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
 //! kp_nm_per_rad = 4.0

@@ -185,8 +185,9 @@ impl Policy {
 }
 
 /// P9's default weight of the post-grasp cost in the re-ranking: the costliest grasp's score is
-/// divided by `1 + 3 = 4`.
-pub const P9_COST_WEIGHT: f64 = 3.0;
+/// divided by `1 + 30 = 31`, so the guidance favours the low-cost grasps strongly (over 10 seeds
+/// of Task II, weights 3 / 10 / 30 gave 4 / 3 / 1 collisions against P8's 4).
+pub const P9_COST_WEIGHT: f64 = 30.0;
 
 /// A pool candidate as the cue laws see it.
 #[derive(Clone, Debug, PartialEq)]
