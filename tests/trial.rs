@@ -439,3 +439,61 @@ fn task2_p9_collides_less_often_than_p8() {
         "collisions out of 10: {collisions:?}"
     );
 }
+
+/// Foxglove's own decoders (`@mcap/core`, `@foxglove/rosmsg2-serialization`) read every message
+/// of a trial log from its schemas, and the count is ours. Needs node and
+/// `npm ci --prefix tests/foxglove` (scripts/test does it).
+#[test]
+fn a_trial_log_decodes_with_foxglove_libraries() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/golden/task2-p1-seed2.mcap");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/foxglove/decode.mjs");
+    let out = std::process::Command::new("node")
+        .arg(&script)
+        .arg(&path)
+        .output()
+        .unwrap_or_else(|e| panic!("node must be installed: {e}"));
+    assert!(
+        out.status.success(),
+        "Foxglove's decoders failed (run `npm ci --prefix tests/foxglove`): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let log = read_file(&path).unwrap();
+    assert_eq!(
+        lines.last().unwrap()["summary"]["messages"]
+            .as_u64()
+            .unwrap() as usize,
+        log.messages.len()
+    );
+    let cue = lines
+        .iter()
+        .find(|l| l["schema"] == "graspcue_msgs/msg/Cue")
+        .unwrap();
+    let keys: Vec<&str> = cue["keys"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_str().unwrap())
+        .collect();
+    for k in [
+        "cue_raw",
+        "cue_shaped",
+        "informative_torques_nm",
+        "zone",
+        "f",
+        "alpha",
+        "d_e_m",
+        "d_u_m",
+        "target_grasp",
+    ] {
+        assert!(keys.contains(&k), "{k} in {keys:?}");
+    }
+    assert!(lines
+        .iter()
+        .any(|l| l["schema"] == "sensor_msgs/msg/JointState"));
+}
