@@ -240,40 +240,16 @@ fn grasps_log_opens_in_rerun() {
     let path = scenario_path("task2.toml");
     let (log, _) = record_log(&path, "rerun_task2.mcap", &["--top", "3"]);
     let rrd = tmp("rerun_task2.rrd");
-    let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
-    let out = Command::new(&rerun)
-        .args([
-            "mcap",
-            "convert",
-            log.to_str().unwrap(),
-            "-o",
-            rrd.to_str().unwrap(),
-            "--disable-raw-fallback",
-        ])
-        .env("RERUN_ANALYTICS", "0")
-        .output()
-        .unwrap_or_else(|e| {
-            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
-        });
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
-    for entity in [
-        "/camera/points",
-        "/scene/markers",
-        "/grasps/ranking",
-        "/panda/visual_geometries",
-    ] {
-        assert!(stderr.contains(entity), "rerun saw no {entity}: {stderr}");
-    }
-    let verify = Command::new(&rerun)
-        .args(["rrd", "verify", rrd.to_str().unwrap()])
-        .env("RERUN_ANALYTICS", "0")
-        .output()
-        .unwrap();
-    assert!(
-        verify.status.success(),
-        "{}",
-        String::from_utf8_lossy(&verify.stderr)
+    rerun_imports(
+        &log,
+        &rrd,
+        &["--disable-raw-fallback"],
+        &[
+            "/camera/points",
+            "/scene/markers",
+            "/grasps/ranking",
+            "/panda/visual_geometries",
+        ],
     );
 }
 

@@ -306,35 +306,7 @@ fn a_trial_log_opens_in_rerun() {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/golden/task2-p1-seed2.mcap");
     let rrd = out_dir().join("task2-p1.rrd");
-    let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
-    let out = std::process::Command::new(&rerun)
-        .args([
-            "mcap",
-            "convert",
-            path.to_str().unwrap(),
-            "-o",
-            rrd.to_str().unwrap(),
-        ])
-        .env("RERUN_ANALYTICS", "0")
-        .output()
-        .unwrap_or_else(|e| {
-            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
-        });
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
-    for entity in ["/slave/joint_states", "/tf", "/cue"] {
-        assert!(stderr.contains(entity), "rerun saw no {entity}: {stderr}");
-    }
-    let verify = std::process::Command::new(&rerun)
-        .args(["rrd", "verify", rrd.to_str().unwrap()])
-        .env("RERUN_ANALYTICS", "0")
-        .output()
-        .unwrap();
-    assert!(
-        verify.status.success(),
-        "{}",
-        String::from_utf8_lossy(&verify.stderr)
-    );
+    rerun_imports(&path, &rrd, &[], &["/slave/joint_states", "/tf", "/cue"]);
 }
 
 #[test]

@@ -25,3 +25,45 @@ pub fn scenario_path(name: &str) -> String {
         .display()
         .to_string()
 }
+
+/// Import `log` with Rerun's own MCAP importer (`rerun mcap convert`, extra `args` appended),
+/// check that the importer names every entity in `entities`, and that `rerun rrd verify`
+/// accepts the recording written to `rrd`. Needs the `rerun` CLI of `rerun-sdk` (scripts/test
+/// installs it); fails loudly without it.
+pub fn rerun_imports(
+    log: &std::path::Path,
+    rrd: &std::path::Path,
+    args: &[&str],
+    entities: &[&str],
+) {
+    let rerun = std::env::var("GRASPCUE_RERUN").unwrap_or_else(|_| "rerun".into());
+    let out = Command::new(&rerun)
+        .args([
+            "mcap",
+            "convert",
+            log.to_str().unwrap(),
+            "-o",
+            rrd.to_str().unwrap(),
+        ])
+        .args(args)
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
+        });
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rerun mcap convert failed: {stderr}");
+    for entity in entities {
+        assert!(stderr.contains(entity), "rerun saw no {entity}: {stderr}");
+    }
+    let verify = Command::new(&rerun)
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+}

@@ -275,24 +275,32 @@ mod continuation_tests {
         )
     }
 
-    #[test]
-    fn the_cue_is_eq_6_on_the_cost_of_the_grasp_the_hand_would_make() {
-        let model = Model::panda_with_hand();
-        let mut data = Data::new(&model);
+    /// The task, a top-down grasp on the object at rest, and its (reachable) post-grasp path.
+    fn top_down_grasp(
+        model: &Model,
+        data: &mut Data,
+    ) -> (Hg1Task, crate::post_grasp::PostGraspPath, Isometry3<f64>) {
         let (task, world_from_object) = task();
-        // A top-down grasp on the object, and the arm there.
         let world_from_hand =
             world_from_object * Isometry3::rotation(Vector3::new(std::f64::consts::PI, 0.0, 0.0));
         let com_from_grasp = world_from_object.inverse() * world_from_hand;
         let path = post_grasp_path(
-            &model,
-            &mut data,
+            model,
+            data,
             &task.samples,
             &com_from_grasp,
             &Model::q_ready(),
             &PathOptions::default(),
         );
         assert!(path.reachable());
+        (task, path, world_from_hand)
+    }
+
+    #[test]
+    fn the_cue_is_eq_6_on_the_cost_of_the_grasp_the_hand_would_make() {
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let (task, path, world_from_hand) = top_down_grasp(&model, &mut data);
         let q = path.q[0];
         fk(&model, &mut data, &q);
         let jac = frame_jacobian(&data, FrameId::Tcp);
@@ -366,18 +374,7 @@ mod continuation_tests {
         // the IK solved afresh from the previous path (the same branch).
         let model = Model::panda_with_hand();
         let mut data = Data::new(&model);
-        let (task, world_from_object) = task();
-        let world_from_hand =
-            world_from_object * Isometry3::rotation(Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-        let com_from_grasp = world_from_object.inverse() * world_from_hand;
-        let path = post_grasp_path(
-            &model,
-            &mut data,
-            &task.samples,
-            &com_from_grasp,
-            &Model::q_ready(),
-            &PathOptions::default(),
-        );
+        let (task, path, world_from_hand) = top_down_grasp(&model, &mut data);
         let mut memory = Hg1Memory {
             path_q: path.q.clone(),
         };
