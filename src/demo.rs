@@ -1,10 +1,10 @@
-//! `graspcue demo`: the main job, as far as the toolkit goes today. It dispatches the crates in
-//! order and decides nothing itself: for every shipped scenario it plans grasps
-//! (`graspcue-record`), writes the grasp log (`graspcue-log`), verifies it by recomputation
-//! (`graspcue-replay`) and tabulates the pools (`graspcue-analyze`); for the scenarios that
+//! `graspcue demo`: the main job. It dispatches the crates in order and decides nothing
+//! itself: for every shipped scenario it plans grasps (`graspcue-record`), writes the grasp log
+//! (`graspcue-log`) and verifies it by recomputation (`graspcue-replay`); for the scenarios that
 //! name the operator's intuitive grasp (seed 000's Tasks I and II) it runs a small parallel
-//! study (every policy built so far, a few seeds), verifies every trial log and tabulates the
-//! outcomes; all into `report.md`.
+//! study (every policy, a few seeds) and verifies every trial log (`verify.txt`); then
+//! `graspcue-analyze` writes the tables, figures and report (`report/report.html`, `.md`), and
+//! `graspcue-replay` the Rerun recording of one trial.
 
 use crate::ChecksFailed;
 use anyhow::{Context, Result};
@@ -15,7 +15,6 @@ use graspcue_record::grasps::plan_grasps;
 use graspcue_record::study::{interrupted, run_study, trial_list};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Repetitions (seeds 1, 2, ...) of the demo's trials per scenario and policy.
@@ -29,14 +28,6 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
-    let mut report = String::new();
-    let _ = writeln!(report, "# graspcue demo report\n");
-    let _ = writeln!(
-        report,
-        "For each scenario: the cameras' cloud, the LoCoMo teleop pool (seed 001), each candidate's \
-         post-grasp collision cost H and class (seed 000 §II.C) and its ground-truth collision, \
-         written to an MCAP log and verified by recomputation.\n"
-    );
     let mut logs = Vec::new();
     let mut verify_text = String::new();
     let mut failed = Vec::new();
@@ -109,42 +100,24 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         )
         .into());
     }
-    let trials = trial_logs
-        .iter()
-        .map(|l| graspcue_analyze::trials::summarize(l))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
-    let summaries = logs
-        .iter()
-        .map(|l| graspcue_analyze::grasp_pool::summarize(l))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
-    let _ = writeln!(
-        report,
-        "## Teleop pools\n\n{}",
-        graspcue_analyze::grasp_pool::markdown(&summaries)
-    );
-    let _ = writeln!(
-        report,
-        "## Trials\n\nThe simulated operator at a Panda master (seed 000), reaching first for \
-         the scenario's intuitive grasp; P1 without cues, P2–P6 with HG-1 (eqs. (3)–(6), \
-         (12)), P7 with HG-2 (eqs. (9)–(11)), P8/P9 with seed 001's guidance (P9 weighted by \
-         the post-grasp cost).\n\n{}",
-        graspcue_analyze::trials::markdown(&trials)
-    );
-    let _ = writeln!(report, "## Verification\n\n```\n{verify_text}```\n");
-    let _ = writeln!(
-        report,
-        "## Not yet in the demo\n\nThe polars tables and figures, and the Rerun `.rrd` export arrive with later issues. The MCAP logs \
-         above open directly in Rerun (`rerun FILE.mcap`) and Foxglove.\n"
-    );
-    let report_path = out.join("report.md");
-    std::fs::write(&report_path, report)
-        .with_context(|| format!("writing {}", report_path.display()))?;
+    let verify_path = out.join("verify.txt");
+    std::fs::write(&verify_path, &verify_text)
+        .with_context(|| format!("writing {}", verify_path.display()))?;
+    // The analysis of everything written: tables, figures, the report.
+    let analysis = graspcue_analyze::report::analyze(
+        &[out.to_path_buf()],
+        &out.join("report"),
+        &graspcue_analyze::report::Options::default(),
+    )?;
+    print!("{}", crate::analysis_text(&analysis));
     println!(
-        "wrote {} grasp logs and {} trial logs into {}, and the report {}",
+        "wrote {} grasp logs and {} trial logs into {}, verification {}, the report {} ({})",
         logs.len(),
         trial_logs.len(),
         out.display(),
-        report_path.display()
+        verify_path.display(),
+        analysis.report_html.display(),
+        analysis.report_md.display()
     );
     if !failed.is_empty() {
         return Err(ChecksFailed(format!("verification failed for {}", failed.join(", "))).into());

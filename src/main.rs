@@ -17,7 +17,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod compare_cmd;
 mod demo;
+mod rerun_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -154,6 +156,18 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Tables (CSV, Parquet), figures (PNG, SVG) and the report (Markdown, HTML) of a study.
+    Analyze {
+        /// A study directory (merged shards included) or log files.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Report directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write every trial's per-tick table as CSV (Parquet always has every tick).
+        #[arg(long)]
+        ticks_csv: bool,
+    },
     /// The main job: plan, log, verify and tabulate every shipped scenario (see README).
     Demo {
         /// Output directory.
@@ -163,6 +177,19 @@ enum Command {
         #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/scenarios"))]
         scenarios: PathBuf,
     },
+    /// Compare two logs message by message (exit 3 if they differ beyond the tolerance).
+    Compare(compare_cmd::CompareArgs),
+    /// Describe a log: topics, counts, rates, metadata, attachments, chunks, damage.
+    Info(compare_cmd::InfoArgs),
+    /// Re-record the golden logs from their own metadata and compare (`check`) or overwrite
+    /// them (`update`).
+    Golden {
+        #[command(subcommand)]
+        command: compare_cmd::GoldenCommand,
+    },
+    /// Export a log to Rerun: an .rrd file (--save), a spawned viewer (--spawn) or a running
+    /// one (--connect); prints the entities and their rows.
+    Rerun(rerun_cmd::RerunArgs),
 }
 
 /// A usage error: bad argument values (exit code 2).
@@ -670,8 +697,49 @@ fn run(cli: Cli) -> Result<()> {
             shard.as_deref(),
             &out,
         ),
+        Command::Analyze {
+            inputs,
+            out,
+            ticks_csv,
+        } => {
+            let a = graspcue_analyze::report::analyze(
+                &inputs,
+                &out,
+                &graspcue_analyze::report::Options { ticks_csv },
+            )?;
+            print!("{}", analysis_text(&a));
+            Ok(())
+        }
         Command::Demo { out, scenarios } => demo::run(&out, &scenarios),
+        Command::Compare(args) => compare_cmd::compare(args),
+        Command::Info(args) => compare_cmd::info(args),
+        Command::Golden { command } => compare_cmd::golden(command),
+        Command::Rerun(args) => rerun_cmd::run(args),
     }
+}
+
+/// What `analyze` wrote, one line each (the demo prints the same).
+pub(crate) fn analysis_text(a: &graspcue_analyze::report::Analysis) -> String {
+    let mut s = format!(
+        "analyzed {} trial logs and {} grasp logs into {}\n",
+        a.trial_logs,
+        a.grasp_logs,
+        a.out.display()
+    );
+    for (f, why) in &a.skipped {
+        s.push_str(&format!("skipped {}: {why}\n", f.display()));
+    }
+    for c in &a.claims {
+        s.push_str(&format!("claim ({}): {} -> {}\n", c.source, c.claim, c.verdict));
+    }
+    s.push_str(&format!(
+        "tables: {}\nfigures: {}\nreport: {} and {}\n",
+        a.tables.len(),
+        a.figures.len() * 2,
+        a.report_md.display(),
+        a.report_html.display()
+    ));
+    s
 }
 
 fn main() -> ExitCode {

@@ -1,22 +1,55 @@
-//! graspcue analyze: tables, figures and reports from logs.
+//! graspcue analyze: tables, figures and the study report, from logs read through
+//! `graspcue-log` (never through `graspcue-record`).
 //!
-//! Today: [`grasp_pool`], the per-scenario table of a grasp log's teleop pool (classes,
-//! ground-truth collision rate per class, mean cost), and [`trials`], trial logs per trial and
-//! per (scenario, policy) from their metadata and events, as Markdown.
-//!
-//! To come: polars tables per tick and per trial, per (task, policy) statistics (time to
-//! completion, success and collision rates, chosen-grasp classes, cue statistics), the
-//! figures of seed 000 Fig. 4b/5/7 (plotters, PNG and SVG), and a Markdown/HTML report that
-//! places each claim of the seeds beside the simulated result.
+//! - [`trial_data`]: one log read into per-tick rows, events, the pool and the scene's top view.
+//! - [`tables`]: polars frames per tick, per trial and per (task, policy), CSV and Parquet.
+//! - [`figures`]: the figures of seed 000 (Figs. 4b, 5, 7) and the pool's costs, with
+//!   plotters, PNG and SVG, text in the embedded DejaVu Sans.
+//! - [`claims`]: each claim of the seeds (`SPEC.md`) against the simulated result.
+//! - [`report`]: `graspcue analyze`: all of the above into a directory with `report.md` and a
+//!   self-contained `report.html`.
+//! - [`grasp_pool`], [`trials`]: the grasp pool's per-class table and the event summaries
+//!   `record` reports are checked against.
 
+pub mod claims;
+pub mod figures;
 pub mod grasp_pool;
+pub mod report;
+pub mod tables;
+pub mod trial_data;
 pub mod trials;
+
+use std::path::{Path, PathBuf};
 
 /// Errors of the analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum AnalyzeError {
+    /// A log could not be read or understood.
     #[error("{0}")]
     Log(String),
+    /// Something the analysis needs is missing.
     #[error("{0}")]
     Missing(String),
+    /// A table could not be built or written.
+    #[error("table: {0}")]
+    Table(String),
+    /// A figure could not be drawn.
+    #[error("figure {path}: {problem}")]
+    Figure { path: PathBuf, problem: String },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl AnalyzeError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> AnalyzeError {
+        AnalyzeError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
 }

@@ -896,6 +896,27 @@ impl Scenario {
         ))
     }
 
+    /// HG-1's task (seed 000 eqs. (1)–(4) online): the carried object's index and pose, the
+    /// path's samples every `dt_secs`, the obstacles and the cost parameters. `None` without a
+    /// `[task]`.
+    pub fn hg1_task(&self) -> Option<(usize, graspcue_model::teleop::hg1::Hg1Task)> {
+        let task = self.task.as_ref()?;
+        Some((
+            task.object,
+            graspcue_model::teleop::hg1::Hg1Task {
+                world_from_object: self.scene.objects[task.object].world_from_com,
+                samples: task.trajectory.sample(task.dt_secs).unwrap_or_default(),
+                obstacles: self
+                    .scene
+                    .obstacles
+                    .iter()
+                    .map(|o| o.polytope.clone())
+                    .collect(),
+                cost: self.cost,
+            },
+        ))
+    }
+
     /// The named grasp `name`.
     pub fn grasp(&self, name: &str) -> Option<&NamedGrasp> {
         self.grasps.iter().find(|g| g.name == name)

@@ -27,7 +27,7 @@ use graspcue_model::contact::{Contact, ContactChecker};
 use graspcue_model::evaluate::GraspClass;
 use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
 use graspcue_model::teleop::cue::{
-    compute_cue, CueInput, CueMemory, Guidance, GuidanceGrasp, Policy,
+    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, Policy,
 };
 use graspcue_model::teleop::device::{
     cartesian_slave_step, coupling_wrench, impedance_device_step, panda_master_step,
@@ -112,58 +112,20 @@ pub struct TrialInput<'a> {
 
 /// The classified candidates of the carried object, as the cue laws see them.
 pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
-    let Some(task) = &scenario.task else {
-        return Guidance::default();
-    };
-    let mut grasps = Vec::new();
-    for (i, c) in plan.candidates.iter().enumerate() {
-        if c.object != Some(task.object) {
-            continue;
-        }
-        let desired = plan.classes.get(i) == Some(&GraspClass::Desired);
-        let q_grasp = plan.evaluations[i]
-            .as_ref()
-            .filter(|e| e.reachable && desired)
-            .map(|e| e.q_grasp);
-        if plan.classes.get(i) == Some(&GraspClass::Unknown) {
-            continue;
-        }
-        grasps.push(GuidanceGrasp {
-            index: i,
-            world_from_grasp: c.world_from_grasp,
-            desired,
-            q_grasp,
-        });
-    }
-    let task_guidance = graspcue_model::teleop::hg1::Hg1Task {
-        world_from_object: scenario.scene.objects[task.object].world_from_com,
-        samples: task.trajectory.sample(task.dt_secs).unwrap_or_default(),
-        obstacles: scenario
-            .scene
-            .obstacles
-            .iter()
-            .map(|o| o.polytope.clone())
-            .collect(),
-        cost: scenario.cost,
-    };
-    let costs = crate::grasps::class_costs(&plan.evaluations);
-    let pool = plan
+    let pool: Vec<PlannedGrasp> = plan
         .candidates
         .iter()
         .enumerate()
-        .map(|(i, c)| graspcue_model::teleop::guide::PoolGrasp {
-            index: i,
+        .map(|(i, c)| PlannedGrasp {
             world_from_grasp: c.world_from_grasp,
             world_from_pregrasp: c.world_from_pregrasp,
             score: c.score,
-            cost_h: costs[i].unwrap_or(f64::NAN),
+            object: c.object,
+            class: plan.classes.get(i).copied().unwrap_or(GraspClass::Unknown),
+            evaluation: plan.evaluations[i].clone(),
         })
         .collect();
-    Guidance {
-        grasps,
-        task: Some(task_guidance),
-        pool,
-    }
+    Guidance::build(scenario.hg1_task(), &pool)
 }
 
 /// The operator's targets: the carried object's pool candidates (`index` = pool index) and,

@@ -4,11 +4,22 @@
 //! carries (URDF, robot frames, camera cloud, candidate poses, post-grasp costs, ground-truth
 //! collisions, classes) and reports per check the count, max error and first mismatch.
 //!
-//! To come: verification of trial logs (link frames, cues), `compare` (message-by-message
-//! diff of two logs within a tolerance, the golden-log test) and the Rerun export.
+//! [`rerun_export`]: a grasp or trial log as a Rerun recording (scene, cloud, candidates, both
+//! arms from FK of the joint states, the cue, the plot series, events and a blueprint).
+//!
+//! [`compare`]: two logs message by message (per topic in log-time order, fields within a
+//! tolerance through the field visitor), plus topics, counts, log times, metadata, attachments
+//! and damage. [`info`]: what a log holds (topics with counts and rates, metadata, attachments,
+//! chunks, damage), for any ROS 2 MCAP file.
+//!
+//! To come: verification of trial logs (link frames, cues).
 //!
 //! Invariant: replay never depends on `graspcue-record`; it recomputes from the log alone.
 
+pub mod compare;
+pub mod cues;
+pub mod info;
+pub mod rerun_export;
 pub mod verify;
 
 /// Errors of replay.
@@ -23,4 +34,13 @@ pub enum ReplayError {
     },
     #[error("scenario in the log: {0}")]
     Scenario(String),
+    /// The Rerun SDK failed (opening a sink, serializing, sending).
+    #[error("rerun: {0}")]
+    Rerun(String),
+    /// A compare tolerance that is negative or not finite.
+    #[error("tolerance {0} is not a finite number >= 0")]
+    BadTolerance(f64),
+    /// A compare topic filter naming no topic of either log, or an empty name.
+    #[error("topic filter: {0}")]
+    BadTopicFilter(String),
 }

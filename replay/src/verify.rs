@@ -27,6 +27,7 @@ use graspcue_model::camera::capture_views;
 use graspcue_model::evaluate::{classify, GraspClass};
 use graspcue_model::locomo::rerank_poses;
 use graspcue_model::panda::{Data, JointVector, Model};
+use graspcue_model::teleop::cue::PlannedGrasp;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -49,7 +50,7 @@ pub struct Check {
 }
 
 impl Check {
-    fn new(name: &'static str, tolerance: f64) -> Check {
+    pub(crate) fn new(name: &'static str, tolerance: f64) -> Check {
         Check {
             name,
             count: 0,
@@ -59,7 +60,7 @@ impl Check {
         }
     }
 
-    fn compare(&mut self, error: f64, what: impl FnOnce() -> String) {
+    pub(crate) fn compare(&mut self, error: f64, what: impl FnOnce() -> String) {
         self.count += 1;
         let error = if error.is_nan() { f64::INFINITY } else { error };
         self.max_error = self.max_error.max(error);
@@ -120,6 +121,19 @@ fn iso(p: &Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.position.x, p.position.y, p.position.z),
         UnitQuaternion::from_quaternion(Quaternion::new(
+            p.orientation.w,
+            p.orientation.x,
+            p.orientation.y,
+            p.orientation.z,
+        )),
+    )
+}
+
+/// A logged pose as the recorder held it (its quaternion was unit when written).
+fn iso_exact(p: &Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p.position.x, p.position.y, p.position.z),
+        UnitQuaternion::new_unchecked(Quaternion::new(
             p.orientation.w,
             p.orientation.x,
             p.orientation.y,
@@ -332,6 +346,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let world_from_hand = data
         .world_from(graspcue_model::panda::FrameId::Tcp)
         .to_isometry();
+    let mut evaluations: BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation> =
+        BTreeMap::new();
+    let mut planned: Option<Vec<PlannedGrasp>> = None;
     for (_, m) in log.typed(&topics::GRASP_RANKING) {
         let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
         let mut logged_h = Vec::new();
@@ -341,7 +358,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 logged_h.push(None);
                 continue;
             };
-            let com_from_grasp = iso(&c.pose_object);
+            let com_from_grasp = iso_exact(&c.pose_object);
             let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
             pose_base.compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
                 format!("candidate {}", c.index)
@@ -352,18 +369,21 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                         .evaluate_grasp(&model, &mut data, &com_from_grasp, c.opening_m)
                         .expect("the task exists in this arm")
                         .map_err(|e| ReplayError::Scenario(e.to_string()))?;
-                    // H is only defined on a reachable path (elsewhere it sums best-effort IK).
-                    if e.path.reachable() {
-                        cost_h.compare(
-                            (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
-                            || {
-                                format!(
-                                    "candidate {}: logged H {} recomputed {}",
-                                    c.index, c.cost_h, e.cost.total
-                                )
-                            },
-                        );
-                    }
+                    // Every candidate's H, reachable or not: on an unreachable path it sums
+                    // the best-effort IK solutions, which are just as reproducible.
+                    cost_h.compare(
+                        (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
+                        || {
+                            format!(
+                                "candidate {}: logged H {} recomputed {}",
+                                c.index, c.cost_h, e.cost.total
+                            )
+                        },
+                    );
+                    evaluations.insert(
+                        c.index as usize,
+                        graspcue_model::evaluate::CandidateEvaluation::from_evaluation(&e),
+                    );
                     reachable.compare(
                         if e.path.reachable() == c.reachable {
                             0.0
@@ -420,6 +440,25 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 );
             }
         }
+        if planned.is_none() {
+            planned = Some(
+                m.candidates
+                    .iter()
+                    .map(|c| PlannedGrasp {
+                        world_from_grasp: iso_exact(&c.pose_base),
+                        world_from_pregrasp: iso_exact(&c.pre_grasp),
+                        score: c.score_r,
+                        object: scenario.scene.object_index(&c.object),
+                        class: match c.grasp_class {
+                            CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
+                            CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
+                            _ => GraspClass::Unknown,
+                        },
+                        evaluation: evaluations.get(&(c.index as usize)).cloned(),
+                    })
+                    .collect(),
+            );
+        }
         let classes = classify(&logged_h);
         for (c, k) in m.candidates.iter().zip(&classes) {
             let want = match k {
@@ -436,6 +475,56 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         }
     }
     checks.extend([pose_base, cost_h, reachable, collides, class, reranked]);
+
+    // The offline costs on /cost (one per evaluated candidate, before the first tick).
+    let mut offline = Check::new("cost_offline", 1e-9);
+    for (t, m) in log.typed(&topics::COST) {
+        let Ok(m) = m else { continue };
+        if m.grasp_index < 0 {
+            continue;
+        }
+        let i = m.grasp_index as usize;
+        let Some(e) = evaluations.get(&i) else {
+            offline.compare(f64::INFINITY, || {
+                format!("/cost at {}: candidate {i} is not an evaluated pool candidate", graspcue_log::dump::format_time(t))
+            });
+            continue;
+        };
+        let r = |a: f64, b: f64| if a == b { 0.0 } else { (a - b).abs() / b.abs().max(1.0) };
+        offline.compare(r(m.cost_h, e.cost_h), || {
+            format!("/cost candidate {i}: cost_h logged {} recomputed {}", m.cost_h, e.cost_h)
+        });
+        for k in 0..6 {
+            offline.compare(r(m.gradient_object[k], e.gradient_object[k]), || {
+                format!("/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}", m.gradient_object[k], e.gradient_object[k])
+            });
+            offline.compare(r(m.gradient_base[k], e.gradient_base[k]), || {
+                format!("/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}", m.gradient_base[k], e.gradient_base[k])
+            });
+        }
+    }
+    if offline.count > 0 {
+        checks.push(offline);
+    }
+
+    // A trial log: every tick's cue, recomputed.
+    let run = log.metadata_named("graspcue");
+    let command = run.and_then(|m| m.entries.get("command")).map(String::as_str);
+    if command == Some("record") {
+        let policy = run
+            .and_then(|m| m.entries.get("policy"))
+            .cloned()
+            .unwrap_or_default();
+        checks.extend(crate::cues::check_cues(
+            &model,
+            &scenario,
+            &log,
+            planned.as_deref().unwrap_or(&[]),
+            &policy,
+            &slave_states,
+            &master_states,
+        )?);
+    }
     Ok(VerifyReport {
         path: path.to_path_buf(),
         damage,

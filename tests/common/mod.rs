@@ -49,7 +49,7 @@ pub fn rerun_imports(
         .env("RERUN_ANALYTICS", "0")
         .output()
         .unwrap_or_else(|e| {
-            panic!("`{rerun}` must be installed (pip install rerun-sdk==0.41.0): {e}")
+            panic!("`{rerun}` must be installed (scripts/test installs rerun-sdk==0.36.3 into its venv; set GRASPCUE_RERUN): {e}")
         });
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "rerun mcap convert failed: {stderr}");

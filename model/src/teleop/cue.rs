@@ -26,6 +26,7 @@ use super::device::pseudo_inverse_transpose;
 use super::guide::{guide_cue, GuideMemory, GuideParams, PoolGrasp};
 use super::hg1::{hg1_cue, Hg1Memory, Hg1Params, Hg1Task, Projection};
 use super::Vector6;
+use crate::evaluate::{CandidateEvaluation, GraspClass};
 use crate::panda::{Data, Jacobian, JointVector, Model};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
@@ -209,6 +210,73 @@ pub struct Guidance {
     pub task: Option<Hg1Task>,
     /// The whole pool, every object (P8/P9 re-rank it every cycle).
     pub pool: Vec<PoolGrasp>,
+}
+
+/// One candidate of the teleop pool, with what the policies need of it: its poses, LoCoMo's
+/// score, its class and, for candidates on the carried object, its evaluation against the task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedGrasp {
+    pub world_from_grasp: Isometry3<f64>,
+    pub world_from_pregrasp: Isometry3<f64>,
+    /// LoCoMo's `R`.
+    pub score: f64,
+    /// The object its contacts are on.
+    pub object: Option<usize>,
+    pub class: GraspClass,
+    pub evaluation: Option<CandidateEvaluation>,
+}
+
+impl Guidance {
+    /// The guidance of a pool (in its ranking's order) for the task that carries `task.0`:
+    /// HG-2's classified candidates of the carried object (unclassified ones left out; `q_d`
+    /// from each desired candidate's clean path), HG-1's task, and the whole pool for P8/P9
+    /// with `H` (infinite when the path is not clean, NaN when not evaluated). The recorder
+    /// and replay build it with this one function, from the plan and from the log.
+    pub fn build(task: Option<(usize, Hg1Task)>, pool: &[PlannedGrasp]) -> Guidance {
+        let Some((object, task)) = task else {
+            return Guidance::default();
+        };
+        let grasps = pool
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.object == Some(object) && c.class != GraspClass::Unknown)
+            .map(|(i, c)| {
+                let desired = c.class == GraspClass::Desired;
+                GuidanceGrasp {
+                    index: i,
+                    world_from_grasp: c.world_from_grasp,
+                    desired,
+                    q_grasp: c
+                        .evaluation
+                        .as_ref()
+                        .filter(|e| e.reachable && desired)
+                        .map(|e| e.q_grasp),
+                }
+            })
+            .collect();
+        let pool = pool
+            .iter()
+            .enumerate()
+            .map(|(i, c)| PoolGrasp {
+                index: i,
+                world_from_grasp: c.world_from_grasp,
+                world_from_pregrasp: c.world_from_pregrasp,
+                score: c.score,
+                cost_h: c.evaluation.as_ref().map_or(f64::NAN, |e| {
+                    if e.reachable {
+                        e.cost_h
+                    } else {
+                        f64::INFINITY
+                    }
+                }),
+            })
+            .collect();
+        Guidance {
+            grasps,
+            task: Some(task),
+            pool,
+        }
+    }
 }
 
 /// The policy's memory between ticks.

@@ -1,0 +1,183 @@
+//! The per-tick recomputation of a trial log's cues, for every policy P1–P9.
+//!
+//! The cue law is a pure function of the state at the tick's start and of the policy's memory
+//! (`graspcue_model::teleop::cue::compute_cue`); the recorder logs that state (the master's
+//! joint states for a Panda master, the slave's for the impedance device) and the cue computed
+//! from it at the same log time. Replay rebuilds the guidance from the log (the pool's logged
+//! poses, scores and classes, each candidate's evaluation recomputed from the scenario), starts
+//! from an empty memory and runs the law over every `/cue` message in order, so a changed value
+//! shows at the tick where it was changed.
+//!
+//! Checks: `cue_raw`, `cue_shaped` (force N, torque N·m), `informative_torques`, `cue_scalars`
+//! (`f`, `alpha`, `d_e`, `d_u`), `cue_zone_target` (zone code and target index, exact), and for
+//! HG-1 `cost_online` (each update's `H` and gradients on `/cost`, `grasp_index = -1`).
+
+use crate::verify::Check;
+use crate::ReplayError;
+use graspcue_log::mcap_read::LogContents;
+use graspcue_log::msgs::{Cost, JointState};
+use graspcue_log::scenario::Scenario;
+use graspcue_log::topics;
+use graspcue_log::trial_log::zone_code;
+use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
+use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, PolicyId};
+use graspcue_model::teleop::MasterKind;
+use std::collections::BTreeMap;
+use std::str::FromStr;
+
+/// Relative error with a floor of 1 (so values near zero compare absolutely); equal infinities
+/// compare equal.
+fn rel(logged: f64, recomputed: f64) -> f64 {
+    if logged == recomputed {
+        return 0.0;
+    }
+    (logged - recomputed).abs() / recomputed.abs().max(1.0)
+}
+
+fn secs(t: u64) -> String {
+    graspcue_log::dump::format_time(t)
+}
+
+/// Recompute every `/cue` (and HG-1's online `/cost`) of a trial log.
+pub(crate) fn check_cues(
+    model: &Model,
+    scenario: &Scenario,
+    log: &LogContents,
+    planned: &[PlannedGrasp],
+    policy: &str,
+    slave_states: &BTreeMap<u64, JointState>,
+    master_states: &BTreeMap<u64, JointState>,
+) -> Result<Vec<Check>, ReplayError> {
+    let id = PolicyId::from_str(policy)
+        .map_err(|e| ReplayError::Scenario(format!("policy {policy:?} in the metadata: {e}")))?;
+    let policy = scenario
+        .trial
+        .policy(id)
+        .ok_or_else(|| ReplayError::Scenario(format!("the scenario has no parameters for {id}")))?;
+    let guidance = Guidance::build(scenario.hg1_task(), planned);
+    let panda_master = matches!(scenario.trial.master, MasterKind::Panda { .. });
+    let states = if panda_master { master_states } else { slave_states };
+    let arm = if panda_master { "/master/joint_states" } else { "/slave/joint_states" };
+    let online: BTreeMap<u64, Cost> = log
+        .typed(&topics::COST)
+        .into_iter()
+        .filter_map(|(t, m)| m.ok().filter(|m| m.grasp_index == -1).map(|m| (t, m)))
+        .collect();
+
+    let tol = 1e-9;
+    let mut raw = Check::new("cue_raw", tol);
+    let mut shaped = Check::new("cue_shaped", tol);
+    let mut torques = Check::new("informative_torques", tol);
+    let mut scalars = Check::new("cue_scalars", tol);
+    let mut discrete = Check::new("cue_zone_target", 0.0);
+    let mut cost = Check::new("cost_online", tol);
+    let mut data = Data::new(model);
+    let mut cue_data = Data::new(model);
+    let mut memory = CueMemory::default();
+    for (t, m) in log.typed(&topics::CUE) {
+        let Ok(m) = m else { continue };
+        let Some(js) = states.get(&t).filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7)
+        else {
+            discrete.compare(f64::INFINITY, || {
+                format!("/cue at {}: no {arm} at the same log time to recompute it from", secs(t))
+            });
+            continue;
+        };
+        let q = JointVector::from_column_slice(&js.position[..7]);
+        let qd = JointVector::from_column_slice(&js.velocity[..7]);
+        fk(model, &mut data, &q);
+        let hand = tcp_pose(&data);
+        let jac = frame_jacobian(&data, FrameId::Tcp);
+        let cue = compute_cue(
+            model,
+            &mut cue_data,
+            &policy,
+            &guidance,
+            &mut memory,
+            &CueInput {
+                q: &q,
+                qd: &qd,
+                world_from_hand: &hand,
+                jac_tcp: &jac,
+            },
+        );
+        let mismatch = |field: String, logged: f64, recomputed: f64| {
+            move || format!("/cue at {}: {field} logged {logged} recomputed {recomputed}", secs(t))
+        };
+        for k in 0..6 {
+            raw.compare(
+                rel(m.cue_raw[k], cue.raw_wrench[k]),
+                mismatch(format!("cue_raw[{k}]"), m.cue_raw[k], cue.raw_wrench[k]),
+            );
+            shaped.compare(
+                rel(m.cue_shaped[k], cue.wrench[k]),
+                mismatch(format!("cue_shaped[{k}]"), m.cue_shaped[k], cue.wrench[k]),
+            );
+        }
+        for k in 0..7 {
+            torques.compare(
+                rel(m.informative_torques_nm[k], cue.torques_nm[k]),
+                mismatch(
+                    format!("informative_torques_nm[{k}]"),
+                    m.informative_torques_nm[k],
+                    cue.torques_nm[k],
+                ),
+            );
+        }
+        for (name, logged, recomputed) in [
+            ("f", m.f, cue.f),
+            ("alpha", m.alpha, cue.alpha),
+            ("d_e_m", m.d_e_m, cue.d_e_m),
+            ("d_u_m", m.d_u_m, cue.d_u_m),
+        ] {
+            scalars.compare(rel(logged, recomputed), mismatch(name.into(), logged, recomputed));
+        }
+        let zone = zone_code(cue.zone);
+        discrete.compare(if zone == m.zone { 0.0 } else { 1.0 }, || {
+            format!("/cue at {}: zone logged {} recomputed {zone}", secs(t), m.zone)
+        });
+        let target = cue.target.map_or(-1, |i| i as i64);
+        discrete.compare(if target == m.target_grasp as i64 { 0.0 } else { 1.0 }, || {
+            format!(
+                "/cue at {}: target_grasp logged {} recomputed {target}",
+                secs(t),
+                m.target_grasp
+            )
+        });
+        if let Some((h, g_object, g_base)) = &cue.cost {
+            match online.get(&t) {
+                None => cost.compare(f64::INFINITY, || {
+                    format!("/cost at {}: the update (H {h}) is not logged", secs(t))
+                }),
+                Some(c) => {
+                    cost.compare(rel(c.cost_h, *h), || {
+                        format!("/cost at {}: cost_h logged {} recomputed {h}", secs(t), c.cost_h)
+                    });
+                    for k in 0..6 {
+                        cost.compare(rel(c.gradient_object[k], g_object[k]), || {
+                            format!(
+                                "/cost at {}: gradient_object[{k}] logged {} recomputed {}",
+                                secs(t),
+                                c.gradient_object[k],
+                                g_object[k]
+                            )
+                        });
+                        cost.compare(rel(c.gradient_base[k], g_base[k]), || {
+                            format!(
+                                "/cost at {}: gradient_base[{k}] logged {} recomputed {}",
+                                secs(t),
+                                c.gradient_base[k],
+                                g_base[k]
+                            )
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut out = vec![raw, shaped, torques, scalars, discrete];
+    if cost.count > 0 || !online.is_empty() {
+        out.push(cost);
+    }
+    Ok(out)
+}

@@ -1,0 +1,384 @@
+//! `compare`, `info` and `golden check|update`: argument handling and output only; the work is
+//! in `graspcue_replay::{compare, info}` and, for re-recording a golden log, the same library
+//! calls as the `record` and `grasps` subcommands.
+
+use crate::{interrupt_flag, ChecksFailed, Interrupted, UsageError};
+use anyhow::{anyhow, Context, Result};
+use graspcue_log::mcap_read::{read_file, LogContents};
+use graspcue_log::scenario::Scenario;
+use graspcue_replay::compare::{compare_files, differences_text, CompareOptions, CompareReport};
+use graspcue_replay::ReplayError;
+use rand::SeedableRng;
+use std::collections::BTreeSet;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Writes `text` to standard output; a reader that went away (`| head`) is not an error.
+fn emit(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("writing to standard output")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// `graspcue compare A B`.
+#[derive(clap::Args)]
+pub(crate) struct CompareArgs {
+    /// The first log.
+    a: PathBuf,
+    /// The second log.
+    b: PathBuf,
+    /// Absolute tolerance of float fields (0: exact).
+    #[arg(long, default_value_t = 0.0)]
+    tolerance: f64,
+    /// Compare only these topics, comma-separated (metadata and attachments are then skipped).
+    #[arg(long, value_delimiter = ',')]
+    topics: Option<Vec<String>>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `graspcue info LOG`.
+#[derive(clap::Args)]
+pub(crate) struct InfoArgs {
+    /// The log (any MCAP file).
+    file: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `graspcue golden check|update [DIR]`.
+#[derive(clap::Subcommand)]
+pub(crate) enum GoldenCommand {
+    /// Re-record every golden log from its own metadata and compare it exactly (exit 3 if one
+    /// differs).
+    Check {
+        /// Directory of golden logs.
+        #[arg(default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/golden"))]
+        dir: PathBuf,
+    },
+    /// Re-record every golden log and overwrite it in place, printing what changed.
+    Update {
+        /// Directory of golden logs.
+        #[arg(default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/golden"))]
+        dir: PathBuf,
+    },
+}
+
+/// Compare errors that are the user's input (exit 2); the others stay as they are.
+fn replay_err(e: ReplayError) -> anyhow::Error {
+    match e {
+        ReplayError::BadTolerance(_) | ReplayError::BadTopicFilter(_) => {
+            UsageError(e.to_string()).into()
+        }
+        e => e.into(),
+    }
+}
+
+pub(crate) fn compare(args: CompareArgs) -> Result<()> {
+    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
+        return Err(UsageError(format!(
+            "--tolerance: {} is not a finite number >= 0",
+            args.tolerance
+        ))
+        .into());
+    }
+    let topics = match args.topics {
+        Some(t) => {
+            let set: BTreeSet<String> = t.into_iter().map(|s| s.trim().to_owned()).collect();
+            if set.is_empty() || set.iter().any(String::is_empty) {
+                return Err(UsageError("--topics: empty topic name".into()).into());
+            }
+            Some(set)
+        }
+        None => None,
+    };
+    let options = CompareOptions {
+        tolerance: args.tolerance,
+        topics,
+        ..CompareOptions::default()
+    };
+    let report = compare_files(&args.a, &args.b, &options).map_err(replay_err)?;
+    if args.json {
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&report.to_json())?
+        ))?;
+    } else {
+        emit(&report.to_text())?;
+    }
+    if report.equal() {
+        Ok(())
+    } else {
+        Err(ChecksFailed(format!(
+            "{} and {} differ: {}",
+            args.a.display(),
+            args.b.display(),
+            differences_text(report.difference_count)
+        ))
+        .into())
+    }
+}
+
+pub(crate) fn info(args: InfoArgs) -> Result<()> {
+    let info = graspcue_replay::info::info(&args.file)?;
+    if args.json {
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&info.to_json())?
+        ))?;
+    } else {
+        emit(&info.to_text())?;
+    }
+    Ok(())
+}
+
+pub(crate) fn golden(cmd: GoldenCommand) -> Result<()> {
+    match cmd {
+        GoldenCommand::Check { dir } => golden_check(&dir),
+        GoldenCommand::Update { dir } => golden_update(&dir),
+    }
+}
+
+/// The `.mcap` files of `dir`, sorted by name.
+fn golden_logs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("reading directory {}", dir.display()))?;
+    let mut logs = Vec::new();
+    for e in entries {
+        let e = e.with_context(|| format!("reading directory {}", dir.display()))?;
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "mcap") && p.is_file() {
+            logs.push(p);
+        }
+    }
+    logs.sort();
+    if logs.is_empty() {
+        return Err(anyhow!("{}: no .mcap files", dir.display()));
+    }
+    Ok(logs)
+}
+
+/// A directory removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new() -> Result<TempDir> {
+        static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let p = std::env::temp_dir().join(format!("graspcue-golden-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).with_context(|| format!("creating {}", p.display()))?;
+        Ok(TempDir(p))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Records `golden` again into `out` from its own metadata: `graspcue.command` (`record` or
+/// `grasps`), `policy`, `seed`, and the scenario text of record `scenario`, written to a file of
+/// the recorded name in `work` (the name is part of the log).
+fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Result<()> {
+    let missing = |what: &str| anyhow!("{}: no {what} in the metadata", golden.display());
+    let run = log
+        .metadata_named(graspcue_log::mcap_write::METADATA_RUN)
+        .ok_or_else(|| missing("record \"graspcue\""))?;
+    let sc = log
+        .metadata_named(graspcue_log::mcap_write::METADATA_SCENARIO)
+        .ok_or_else(|| missing("record \"scenario\""))?;
+    let get = |m: &graspcue_log::mcap_read::MetadataRecord, k: &str| {
+        m.entries
+            .get(k)
+            .cloned()
+            .ok_or_else(|| missing(&format!("{}.{k}", m.name)))
+    };
+    let command = get(run, "command")?;
+    let seed: u64 = get(run, "seed")?
+        .parse()
+        .map_err(|_| anyhow!("{}: graspcue.seed is not a number", golden.display()))?;
+    let name = get(sc, "name")?;
+    let text = get(sc, "text")?;
+    let file_name = Path::new(&name)
+        .file_name()
+        .filter(|n| !n.is_empty())
+        .ok_or_else(|| {
+            anyhow!(
+                "{}: scenario.name {name:?} is no file name",
+                golden.display()
+            )
+        })?;
+    let scenario_path = work.join(file_name);
+    std::fs::write(&scenario_path, &text)
+        .with_context(|| format!("writing {}", scenario_path.display()))?;
+    let scenario = Scenario::load(&scenario_path)
+        .with_context(|| format!("{}: the scenario in its metadata", golden.display()))?;
+    match command.as_str() {
+        "record" => {
+            let policy = get(run, "policy")?;
+            let id: graspcue_model::teleop::cue::PolicyId =
+                policy
+                    .parse()
+                    .map_err(|e: graspcue_model::teleop::cue::UnknownPolicy| {
+                        anyhow!("{}: graspcue.policy: {e}", golden.display())
+                    })?;
+            let policy = scenario
+                .trial
+                .policy(id)
+                .ok_or_else(|| anyhow!("{}: policy {id} is not available", golden.display()))?;
+            let (result, _) = graspcue_record::trial::record_trial(
+                &scenario,
+                &scenario_path,
+                policy,
+                seed,
+                out,
+                interrupt_flag(),
+            )?;
+            if matches!(result.outcome, graspcue_record::trial::Outcome::Interrupted) {
+                return Err(Interrupted(format!(
+                    "interrupted while re-recording {}",
+                    golden.display()
+                ))
+                .into());
+            }
+        }
+        "grasps" => {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let plan = graspcue_record::grasps::plan_grasps(&scenario, &mut rng)?;
+            // The planning time is reported by `grasps`, not logged; 0 here.
+            let input = plan.log_input(&scenario, &scenario_path, seed, 0.0)?;
+            graspcue_log::grasp_log::write_grasp_log(out, &input)?;
+        }
+        other => {
+            return Err(anyhow!(
+                "{}: graspcue.command {other:?} is neither \"record\" nor \"grasps\"",
+                golden.display()
+            ))
+        }
+    }
+    Ok(())
+}
+
+/// Re-records `golden` into `out` and compares (exactly) the golden log with it.
+fn re_record_and_compare(golden: &Path, out: &Path) -> Result<CompareReport> {
+    let log = read_file(golden)?;
+    let work = TempDir::new()?;
+    re_record(golden, &log, &work.0, out)?;
+    let fresh = read_file(out)?;
+    let report = graspcue_replay::compare::compare_contents(
+        golden,
+        &log,
+        out,
+        &fresh,
+        &CompareOptions::default(),
+    )?;
+    Ok(report)
+}
+
+fn is_interrupt(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<Interrupted>().is_some()
+}
+
+fn golden_check(dir: &Path) -> Result<()> {
+    let logs = golden_logs(dir)?;
+    let out_dir = TempDir::new()?;
+    let (mut differ, mut errors) = (Vec::new(), Vec::new());
+    for golden in &logs {
+        let name = golden.file_name().unwrap_or_default();
+        let out = out_dir.0.join(name);
+        match re_record_and_compare(golden, &out) {
+            Ok(r) if r.equal() => emit(&format!("{}: ok\n", golden.display()))?,
+            Ok(r) => {
+                emit(&format!(
+                    "{}: DIFFERS ({}; A golden, B re-recorded): {}\n",
+                    golden.display(),
+                    differences_text(r.difference_count),
+                    r.first_differences_line(3)
+                ))?;
+                differ.push(golden.display().to_string());
+            }
+            Err(e) if is_interrupt(&e) => return Err(e),
+            Err(e) => {
+                emit(&format!("{}: ERROR: {e:#}\n", golden.display()))?;
+                errors.push(golden.display().to_string());
+            }
+        }
+        let _ = std::fs::remove_file(&out);
+    }
+    if !errors.is_empty() {
+        return Err(anyhow!(
+            "golden check: {} of {} logs could not be re-recorded: {}",
+            errors.len(),
+            logs.len(),
+            errors.join(", ")
+        ));
+    }
+    if !differ.is_empty() {
+        return Err(ChecksFailed(format!(
+            "golden check: {} of {} logs differ from a fresh recording: {} (if intended, run `graspcue golden update`)",
+            differ.len(),
+            logs.len(),
+            differ.join(", ")
+        ))
+        .into());
+    }
+    emit(&format!("golden check: {} logs ok\n", logs.len()))?;
+    Ok(())
+}
+
+fn golden_update(dir: &Path) -> Result<()> {
+    let logs = golden_logs(dir)?;
+    let mut errors = Vec::new();
+    for golden in &logs {
+        let name = golden
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        // Same directory (so the rename is atomic), not ending in `.mcap`.
+        let tmp = golden.with_file_name(format!(".{name}.new"));
+        let result = re_record_and_compare(golden, &tmp).and_then(|r| {
+            let same_bytes = std::fs::read(golden).ok() == std::fs::read(&tmp).ok();
+            std::fs::rename(&tmp, golden)
+                .with_context(|| format!("renaming {} to {}", tmp.display(), golden.display()))?;
+            Ok((r, same_bytes))
+        });
+        match result {
+            Ok((_, true)) => emit(&format!("{}: equal\n", golden.display()))?,
+            Ok((r, false)) if r.equal() => emit(&format!(
+                "{}: equal (rewritten: the bytes differ only where compare does not look, e.g. the header's library)\n",
+                golden.display()
+            ))?,
+            Ok((r, false)) => emit(&format!(
+                "{}: updated ({}; A old, B new): {}\n",
+                golden.display(),
+                differences_text(r.difference_count),
+                r.first_differences_line(3)
+            ))?,
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                if is_interrupt(&e) {
+                    return Err(e);
+                }
+                emit(&format!("{}: ERROR: {e:#}\n", golden.display()))?;
+                errors.push(golden.display().to_string());
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(anyhow!(
+            "golden update: {} of {} logs could not be re-recorded (left as they were): {}",
+            errors.len(),
+            logs.len(),
+            errors.join(", ")
+        ));
+    }
+    Ok(())
+}
