@@ -15,6 +15,7 @@ use graspcue_record::grasps::plan_grasps;
 use graspcue_record::study::{interrupted, run_study, trial_list};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Repetitions (seeds 1, 2, ...) of the demo's trials per scenario and policy.
@@ -80,13 +81,18 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
             r.log.display()
         )
     })?;
+    // Verify every trial log tick by tick, in parallel (the reports keep the study's order).
+    let verified: Vec<_> = records
+        .par_iter()
+        .map(|r| graspcue_replay::verify::verify_grasp_log(&r.log))
+        .collect();
     let mut trial_logs = Vec::new();
-    for r in &records {
-        let verified = graspcue_replay::verify::verify_grasp_log(&r.log)?;
-        if !verified.passed() {
+    for (r, v) in records.iter().zip(verified) {
+        let v = v?;
+        if !v.passed() {
             failed.push(r.log.display().to_string());
         }
-        verify_text.push_str(&verified.to_text());
+        verify_text.push_str(&v.to_text());
         trial_logs.push(r.log.clone());
     }
     println!(
@@ -110,14 +116,39 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         &graspcue_analyze::report::Options::default(),
     )?;
     print!("{}", crate::analysis_text(&analysis));
+    // A Rerun recording of one trial: Task II with HG-2, the first seed (else the first trial).
+    let shown = trial_logs
+        .iter()
+        .find(|l| l.file_name().is_some_and(|n| n.to_string_lossy().starts_with("task2-P7-")))
+        .or(trial_logs.first());
+    let rrd = match shown {
+        Some(log) => {
+            let rrd = log.with_extension("rrd");
+            let summary = graspcue_replay::rerun_export::export_to(
+                log,
+                &graspcue_replay::rerun_export::Sink::Save(rrd.clone()),
+                &graspcue_replay::rerun_export::ExportOptions::default(),
+            )?;
+            println!(
+                "Rerun recording of {}: {} ({} entities, {} rows)",
+                log.display(),
+                rrd.display(),
+                summary.entities.len(),
+                summary.total_rows()
+            );
+            Some(rrd)
+        }
+        None => None,
+    };
     println!(
-        "wrote {} grasp logs and {} trial logs into {}, verification {}, the report {} ({})",
+        "wrote {} grasp logs and {} trial logs into {}, verification {}, the report {} ({}){}",
         logs.len(),
         trial_logs.len(),
         out.display(),
         verify_path.display(),
         analysis.report_html.display(),
-        analysis.report_md.display()
+        analysis.report_md.display(),
+        rrd.map_or(String::new(), |r| format!(", the Rerun recording {} (open with `rerun {}`)", r.display(), r.display()))
     );
     if !failed.is_empty() {
         return Err(ChecksFailed(format!("verification failed for {}", failed.join(", "))).into());

@@ -26,12 +26,22 @@ pub(crate) fn run(args: RerunArgs) -> anyhow::Result<()> {
     let sink = match (args.save, args.spawn, args.connect) {
         (Some(path), _, _) => Sink::Save(path),
         (None, true, _) => Sink::Spawn,
-        (None, false, Some(url)) => Sink::Connect(url),
+        (None, false, Some(url)) => {
+            if !["rerun://", "rerun+http://", "rerun+https://"]
+                .iter()
+                .any(|scheme| url.starts_with(scheme))
+            {
+                return Err(crate::UsageError(format!(
+                    "--connect {url:?}: expected a URL such as {DEFAULT_CONNECT_URL}"
+                ))
+                .into());
+            }
+            Sink::Connect(url)
+        }
         (None, false, None) => {
-            return Err(crate::UsageError(
-                "one of --save, --spawn or --connect is required".into(),
+            return Err(
+                crate::UsageError("one of --save, --spawn or --connect is required".into()).into(),
             )
-            .into())
         }
     };
     let summary = export_to(&args.log, &sink, &ExportOptions::default())?;

@@ -389,7 +389,10 @@ fn golden_p7_trial_exports_with_every_entity() {
         inst("/world/grasps/by_cost", "Arrows3D:colors"),
         Some(candidates)
     );
-    assert_eq!(inst("/world/cloud", "Points3D:positions"), Some(cloud_points));
+    assert_eq!(
+        inst("/world/cloud", "Points3D:positions"),
+        Some(cloud_points)
+    );
     assert_eq!(
         inst("/world/slave/link1", "Transform3D:translation"),
         Some(slave.len())
@@ -418,8 +421,7 @@ fn golden_grasp_log_exports_scene_cloud_candidates_and_start_arm() {
     let log = read_file(&log_path).unwrap();
     assert!(msgs(&log, &topics::SLAVE_JOINT_STATES).is_empty());
     // No joint states: the arm once, at the scenario's start configuration.
-    let (want, candidates, cloud_points) = common_expectations(&log, 1);
-    let mut want = want;
+    let (mut want, candidates, cloud_points) = common_expectations(&log, 1);
     for finger in ["left_finger", "right_finger"] {
         want.insert(format!("/world/slave/link7/hand/{finger}"), 2);
     }
@@ -434,7 +436,10 @@ fn golden_grasp_log_exports_scene_cloud_candidates_and_start_arm() {
         inst("/world/grasps/by_class", "Arrows3D:vectors"),
         Some(candidates)
     );
-    assert_eq!(inst("/world/cloud", "Points3D:positions"), Some(cloud_points));
+    assert_eq!(
+        inst("/world/cloud", "Points3D:positions"),
+        Some(cloud_points)
+    );
     // Task II's H-shaped object: two boxes.
     assert_eq!(inst("/world/scene/object/h", "Boxes3D:half_sizes"), Some(2));
 }
@@ -460,7 +465,10 @@ fn rerun_needs_exactly_one_sink_and_a_readable_log() {
     ]);
     assert_eq!(code, 1, "{err}");
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(missing.to_str().unwrap()), "names the file: {err}");
+    assert!(
+        err.contains(missing.to_str().unwrap()),
+        "names the file: {err}"
+    );
     assert!(!rrd.exists(), "nothing written for a missing log");
 
     let not_mcap = out("not-a-log.mcap");
@@ -473,6 +481,12 @@ fn rerun_needs_exactly_one_sink_and_a_readable_log() {
     ]);
     assert_eq!(code, 1, "{err}");
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(not_mcap.to_str().unwrap()), "names the file: {err}");
-    assert!(!rrd.exists(), "nothing written for a file that is not a log");
+    assert!(
+        err.contains(not_mcap.to_str().unwrap()),
+        "names the file: {err}"
+    );
+    assert!(
+        !rrd.exists(),
+        "nothing written for a file that is not a log"
+    );
 }

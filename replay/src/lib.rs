@@ -1,8 +1,9 @@
 //! graspcue replay: verify, compare, info and Rerun export.
 //!
-//! Today: [`verify`], which recomputes a grasp log's contents from the scenario and seed it
-//! carries (URDF, robot frames, camera cloud, candidate poses, post-grasp costs, ground-truth
-//! collisions, classes) and reports per check the count, max error and first mismatch.
+//! [`verify`] recomputes a grasp or trial log's contents from the scenario and seed it carries
+//! (URDF, robot frames, camera cloud, candidate poses, post-grasp costs, ground-truth
+//! collisions, classes, `R'`) and reports per check the count, max error and first mismatch;
+//! [`cues`] recomputes a trial log's every cue from its logged states.
 //!
 //! [`rerun_export`]: a grasp or trial log as a Rerun recording (scene, cloud, candidates, both
 //! arms from FK of the joint states, the cue, the plot series, events and a blueprint).
@@ -11,8 +12,6 @@
 //! tolerance through the field visitor), plus topics, counts, log times, metadata, attachments
 //! and damage. [`info`]: what a log holds (topics with counts and rates, metadata, attachments,
 //! chunks, damage), for any ROS 2 MCAP file.
-//!
-//! To come: verification of trial logs (link frames, cues).
 //!
 //! Invariant: replay never depends on `graspcue-record`; it recomputes from the log alone.
 

@@ -29,12 +29,15 @@
 //! | `plots/cost_h` | `H` of the current hand pose: `/cost` with `grasp_index == -1` | 1 + those messages (absent without any) |
 //! | `events` | `/trial/events` as `TextLog` (`kind: detail`; collision, ik_failure and timeout as warnings) | events |
 //!
-//! Rates. Joint states and cues are logged every control tick (1 kHz). The arm transforms are
-//! exported at every joint-state tick by default ([`ExportOptions::arm_period_secs`] `None`):
-//! with `send_columns` a transform row costs about 60 bytes, so a 20 s Task II trial with both
-//! Panda arms stays far below 40 MB (the golden 9.2 s Task I P7 trial is about 8 MB). Set
-//! [`ExportOptions::arm_period_secs`] (e.g. 0.02 s, the `/tf` rate) to decimate; the first and the
-//! last sample are always kept. The TCP path is sampled every
+//! Rates. Joint states and cues are in the log every control tick (1 kHz), and by default the
+//! export keeps every tick: the arm transforms at every joint-state tick
+//! ([`ExportOptions::arm_period_secs`] `None`) and the series at every `/cue` message
+//! ([`ExportOptions::series_period_secs`] `None`). Logged column-wise (`send_columns`), a row
+//! costs about 36 bytes in the `.rrd`: the golden 9.2 s Task I P7 trial (both Panda arms, the
+//! master until the grasp) gives 6.2 MB, a 20 s Task I P7 trial that times out (both arms moving
+//! throughout) 19 MB, well below the 40 MB at which we would decimate to the `/tf` rate. Either
+//! period can be set (e.g. 0.02 s, the `/tf` rate) to decimate; the first and the last sample are
+//! always kept. The TCP path is sampled every
 //! [`ExportOptions::tcp_path_period_secs`] (the `/tf` rate) and the whole path so far is
 //! re-logged every [`ExportOptions::tcp_path_redraw_period_secs`], so the strip grows with time
 //! at a size quadratic only in the number of redraws.
@@ -301,10 +304,8 @@ impl<'a> Emitter<'a> {
         for &t in times_nanos {
             self.seen(t);
         }
-        let time = TimeColumn::new_duration_nanos(
-            TIMELINE,
-            times_nanos.iter().map(|&t| time_i64(t)),
-        );
+        let time =
+            TimeColumn::new_duration_nanos(TIMELINE, times_nanos.iter().map(|&t| time_i64(t)));
         self.rec
             .send_columns(path, [time], columns)
             .map_err(rr_err)?;
@@ -376,7 +377,11 @@ fn viridis(x: f64) -> rerun::Color {
         [94.0, 201.0, 98.0],
         [253.0, 231.0, 37.0],
     ];
-    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = x * (ANCHORS.len() - 1) as f64;
     let i = (s.floor() as usize).min(ANCHORS.len() - 2);
     let f = s - i as f64;
@@ -527,14 +532,25 @@ pub fn export_log(
         link: rgba(0.93, 0.93, 0.93, 1.0),
         hand: rgba(0.35, 0.35, 0.38, 1.0),
     };
-    log_arm(&mut em, &model, "world/slave", &slave, opts, &slave_style, None)?;
+    log_arm(
+        &mut em,
+        &model,
+        "world/slave",
+        &slave,
+        opts,
+        &slave_style,
+        None,
+    )?;
     log_tcp_path(&mut em, &model, "world/slave", &slave, opts)?;
 
     let master_states = typed(log, &topics::MASTER_JOINT_STATES, &mut skipped);
     if !master_states.is_empty() {
         let is_panda = master_states.iter().all(|(_, js)| {
             js.name.len() >= NQ
-                && js.name[..NQ].iter().zip(MASTER_PANDA_JOINTS).all(|(a, b)| a == b)
+                && js.name[..NQ]
+                    .iter()
+                    .zip(MASTER_PANDA_JOINTS)
+                    .all(|(a, b)| a == b)
         });
         let base = tf_static
             .iter()
@@ -835,10 +851,7 @@ impl Shapes {
 }
 
 fn is_world_frame(frame: &str) -> bool {
-    matches!(
-        frame,
-        "" | graspcue_log::grasp_report::BASE_FRAME | "world"
-    )
+    matches!(frame, "" | graspcue_log::grasp_report::BASE_FRAME | "world")
 }
 
 fn log_markers(
@@ -872,7 +885,10 @@ fn log_markers(
             if !is_world_frame(&m.header.frame_id) {
                 skip(
                     skipped,
-                    format!("/scene/markers: frame {:?} is not the base", m.header.frame_id),
+                    format!(
+                        "/scene/markers: frame {:?} is not the base",
+                        m.header.frame_id
+                    ),
                 );
                 continue;
             }
@@ -970,7 +986,10 @@ fn log_cloud(
         if !is_world_frame(&m.header.frame_id) {
             skip(
                 skipped,
-                format!("/camera/points: frame {:?} is not the base", m.header.frame_id),
+                format!(
+                    "/camera/points: frame {:?} is not the base",
+                    m.header.frame_id
+                ),
             );
             continue;
         }
@@ -1101,9 +1120,12 @@ fn log_arm(
         };
         em.static_row(
             &path,
-            &rerun::Boxes3D::from_centers_and_half_sizes([v3(&b.center_m)], [v3(&b.half_extents_m)])
-                .with_colors([style.hand])
-                .with_fill_mode(FillMode::Solid),
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                [v3(&b.center_m)],
+                [v3(&b.half_extents_m)],
+            )
+            .with_colors([style.hand])
+            .with_fill_mode(FillMode::Solid),
         )?;
     }
     // Finger translations (each finger moves by half the opening), on change.
@@ -1176,8 +1198,9 @@ fn log_tcp_path(
 // ---------------------------------------------------------------------------------------------
 // Grasp candidates.
 
-fn approach_arrow(pose: &Pose, length_m: f64) -> ([f32; 3], [f32; 3]) {
-    let iso = pose_iso(pose);
+/// An arrow along the approach axis (the grasp frame's z) ending at the grasp point.
+fn approach_arrow(world_from_grasp: &Isometry3<f64>, length_m: f64) -> ([f32; 3], [f32; 3]) {
+    let iso = world_from_grasp;
     let z = iso.rotation * Vector3::z() * length_m;
     (v3(&(iso.translation.vector - z)), v3(&z))
 }
@@ -1222,7 +1245,7 @@ fn log_rankings(
         let (origins, vectors): (Vec<_>, Vec<_>) = ranking
             .candidates
             .iter()
-            .map(|c| approach_arrow(&c.pose_base, opts.grasp_arrow_m))
+            .map(|c| approach_arrow(&pose_iso(&c.pose_base), opts.grasp_arrow_m))
             .unzip();
         em.row(
             "world/grasps/by_class",
@@ -1246,7 +1269,9 @@ fn log_rankings(
             .candidates
             .iter()
             .map(|c| {
-                if !c.reachable || !c.cost_h.is_finite() || c.grasp_class == GraspCandidate::CLASS_UNKNOWN
+                if !c.reachable
+                    || !c.cost_h.is_finite()
+                    || c.grasp_class == GraspCandidate::CLASS_UNKNOWN
                 {
                     rerun::Color::from_rgb(GREY.0, GREY.1, GREY.2)
                 } else if hi > lo {
@@ -1265,7 +1290,7 @@ fn log_rankings(
                 .with_radii([0.0015]),
         )?;
         if let Some(c) = ranking.candidates.iter().find(|c| c.selected) {
-            let (o, v) = approach_arrow(&c.pose_base, opts.grasp_arrow_m * 1.4);
+            let (o, v) = approach_arrow(&pose_iso(&c.pose_base), opts.grasp_arrow_m * 1.4);
             em.row(
                 "world/grasps/selected",
                 Some(*t),
@@ -1290,25 +1315,13 @@ fn log_target(
     opts: &ExportOptions,
 ) -> Result<(), ReplayError> {
     const PATH: &str = "world/grasps/target";
-    let target_frames: Vec<(u64, Pose)> = tf
+    let target_frames: Vec<(u64, Isometry3<f64>)> = tf
         .iter()
         .filter_map(|(t, m)| {
             m.transforms
                 .iter()
                 .find(|tr| tr.child_frame_id == TARGET_FRAME)
-                .map(|tr| {
-                    let iso = transform_iso(tr);
-                    let q = iso.rotation.quaternion();
-                    let mut pose = Pose::default();
-                    pose.position.x = iso.translation.x;
-                    pose.position.y = iso.translation.y;
-                    pose.position.z = iso.translation.z;
-                    pose.orientation.x = q.i;
-                    pose.orientation.y = q.j;
-                    pose.orientation.z = q.k;
-                    pose.orientation.w = q.w;
-                    (*t, pose)
-                })
+                .map(|tr| (*t, transform_iso(tr)))
         })
         .collect();
     let mut current: Option<i32> = None;
@@ -1333,14 +1346,14 @@ fn log_target(
                         .iter()
                         .find(|c| i64::from(c.index) == i64::from(cue.target_grasp))
                 })
-                .map(|c| c.pose_base.clone())
+                .map(|c| pose_iso(&c.pose_base))
                 .or_else(|| {
                     // Outside the pool (the scenario's intuitive grasp): the `/tf` target frame.
                     target_frames
                         .iter()
                         .find(|(tt, _)| tt >= t)
                         .or(target_frames.last())
-                        .map(|(_, p)| p.clone())
+                        .map(|(_, iso)| *iso)
                 })
         };
         match pose {
@@ -1409,7 +1422,13 @@ fn log_cue_series(
         series(&|c| Vector3::new(c.cue_shaped[0], c.cue_shaped[1], c.cue_shaped[2]).norm()),
     )?;
     log_scalars(em, "plots/f", "f(d_e)", &times, series(&|c| c.f))?;
-    log_scalars(em, "plots/alpha", "alpha(d_u)", &times, series(&|c| c.alpha))?;
+    log_scalars(
+        em,
+        "plots/alpha",
+        "alpha(d_u)",
+        &times,
+        series(&|c| c.alpha),
+    )?;
     log_scalars(em, "plots/d_e_m", "d_e (m)", &times, series(&|c| c.d_e_m))?;
     log_scalars(em, "plots/d_u_m", "d_u (m)", &times, series(&|c| c.d_u_m))?;
     for j in 0..NQ {
@@ -1456,7 +1475,11 @@ fn log_cue_force(
         .map_err(rr_err)?;
     em.columns(PATH, &times, columns)?;
     if let Some(t) = reach_end.filter(|t| times.last().is_some_and(|l| t > l)) {
-        em.row(PATH, Some(t), &rerun::Arrows3D::update_fields().with_vectors(Vec::<[f32; 3]>::new()))?;
+        em.row(
+            PATH,
+            Some(t),
+            &rerun::Arrows3D::update_fields().with_vectors(Vec::<[f32; 3]>::new()),
+        )?;
     }
     Ok(())
 }
