@@ -104,10 +104,41 @@ fn workspace_dependencies_point_one_way() {
     assert!(!closure(&g, "graspcue-replay").contains("graspcue-record"));
 }
 
+/// The crates `graspcue-model` builds with on its own (`cargo tree -p`, its own features: the
+/// workspace's unified resolve would also show features other crates turn on in shared
+/// dependencies, e.g. polars enabling `hashbrown/serde`, which model's code cannot reach).
+fn model_tree() -> BTreeSet<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args([
+            "tree",
+            "-p",
+            "graspcue-model",
+            "-e",
+            "normal",
+            "--target",
+            "all",
+            "--prefix",
+            "none",
+            "--format",
+            "{p}",
+            "--locked",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo tree runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|n| n != "graspcue-model")
+        .collect()
+}
+
 #[test]
 fn model_pulls_in_no_io_crates() {
-    let g = graph(&metadata());
-    let all = closure(&g, "graspcue-model");
+    let all = model_tree();
+    assert!(all.contains("nalgebra") && all.contains("parry3d-f64"), "{all:?}");
     let forbidden = [
         "mcap",
         "serde",

@@ -17,6 +17,7 @@
 
 pub mod compare;
 pub mod cues;
+pub mod foreign;
 pub mod info;
 pub mod rerun_export;
 pub mod verify;

@@ -81,6 +81,8 @@ pub struct VerifyReport {
     /// The reader's damage report, empty for an intact file.
     pub damage: String,
     pub checks: Vec<Check>,
+    /// What could not be checked and why, and facts worth knowing (message rates).
+    pub notes: Vec<String>,
 }
 
 impl VerifyReport {
@@ -98,6 +100,9 @@ impl VerifyReport {
         );
         if !self.damage.is_empty() {
             let _ = writeln!(s, "  damage: {}", self.damage);
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "  note: {n}");
         }
         for c in &self.checks {
             let _ = writeln!(
@@ -186,6 +191,10 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     } else {
         log.damage.to_string()
     };
+    if log.metadata_named("graspcue").is_none() && log.metadata_named("scenario").is_none() {
+        // Another recorder's log: check what can be checked without a scenario.
+        return Ok(crate::foreign::verify_foreign(path, &log, damage));
+    }
     let (scenario, seed) = scenario_of(path, &log).map_err(|e| match (&e, damage.is_empty()) {
         (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
             path: path.clone(),
@@ -529,5 +538,6 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         path: path.to_path_buf(),
         damage,
         checks,
+        notes: Vec::new(),
     })
 }
