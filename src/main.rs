@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod compare_cmd;
+mod cues_cmd;
 mod demo;
 mod rerun_cmd;
 
@@ -108,9 +109,12 @@ enum Command {
     },
     /// Recompute a grasp log from the scenario and seed it carries; exit 3 if a check fails.
     Verify {
-        /// Logs written by `graspcue grasps --out`.
+        /// Logs: grasp logs, trial logs, or another recorder's (e.g. a rosbag2 of a real Panda).
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Print one JSON document (a list of reports) instead of the table.
+        #[arg(long)]
+        json: bool,
     },
     /// Record one trial of the simulated teleop loop (operator, master, slave, cues) to MCAP.
     Record {
@@ -131,6 +135,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// A policy's cues along a motion recorded elsewhere (a real Panda's rosbag2, a trial log),
+    /// written as a trial log for analyze, rerun and verify.
+    Cues(cues_cmd::CuesArgs),
     /// Run a study (scenarios × policies × repetitions) in parallel, one MCAP per trial and a
     /// summary table `trials.csv`.
     Study {
@@ -658,14 +665,22 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Verify { files } => {
+        Command::Verify { files, json } => {
             let mut failed = Vec::new();
+            let mut reports = Vec::new();
             for f in &files {
                 let report = graspcue_replay::verify::verify_grasp_log(f)?;
-                print!("{}", report.to_text());
+                if json {
+                    reports.push(report.to_json());
+                } else {
+                    print!("{}", report.to_text());
+                }
                 if !report.passed() {
                     failed.push(f.display().to_string());
                 }
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&serde_json::Value::Array(reports))?);
             }
             if failed.is_empty() {
                 Ok(())
@@ -680,6 +695,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
         } => record(&scenario, &policy, seed, out, json),
+        Command::Cues(args) => cues_cmd::run(args),
         Command::Study {
             scenarios,
             policies,

@@ -207,3 +207,26 @@ fn guidance_trials_verify_with_their_cues_recomputed() {
         assert!(text.contains(&format!("/cue at {}: cue_shaped[0]", format_time(t))), "{text}");
     }
 }
+
+/// The text and JSON of verify, snapshot-tested on the golden logs (paths relative to the
+/// package root, so the text does not depend on where the clone lives).
+#[test]
+fn verify_text_and_json_of_the_golden_logs() {
+    for f in ["task2-grasps.mcap", "task1-p7-seed18.mcap"] {
+        let (code, out, err) = graspcue(&["verify", &golden(f)]);
+        assert_eq!(code, 0, "{err}");
+        insta::assert_snapshot!(format!("verify_{f}"), out);
+        let (code, json, err) = graspcue(&["verify", "--json", &golden(f)]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let report = &v[0];
+        assert_eq!(report["passed"], true);
+        // The JSON holds the same checks with the same counts as the text.
+        for c in report["checks"].as_array().unwrap() {
+            let name = c["name"].as_str().unwrap();
+            let line = out.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))).unwrap();
+            let count: u64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+            assert_eq!(c["count"].as_u64().unwrap(), count, "{name}");
+        }
+    }
+}

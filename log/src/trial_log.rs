@@ -81,6 +81,9 @@ pub enum MasterLayout {
     Panda { world_from_base: Isometry3<f64> },
     /// The 6-DoF impedance device.
     Impedance,
+    /// No master: a log of one arm's recorded motion (`graspcue cues`). Nothing of a master is
+    /// written; a master sample passed to [`TrialLog::joint_states`] is ignored.
+    None,
 }
 
 /// The master's state at one tick.
@@ -159,6 +162,7 @@ impl TrialLog {
         let master_names = match master {
             MasterLayout::Panda { .. } => names(&MASTER_PANDA_JOINTS),
             MasterLayout::Impedance => names(&DEVICE_AXES),
+            MasterLayout::None => Vec::new(),
         };
         let n = master_names.len();
         Ok(TrialLog {
@@ -211,6 +215,7 @@ impl TrialLog {
         slave_tau: &JointVector,
         opening_m: f64,
     ) -> Result<()> {
+        let master = master.filter(|_| self.master != MasterLayout::None);
         let js = &mut self.master_js;
         js.header.stamp = crate::msgs::Time::from_nanos(stamp_nanos);
         match master {

@@ -6,10 +6,12 @@
 //! [`trial`]: one trial of the teleop loop at the scenario's `dt` (the laws are in
 //! `graspcue_model::teleop`), logged through `graspcue-log`. [`study`]: scenarios × policies
 //! × repetitions in parallel (rayon), shardable, byte-identical whatever the thread count.
+//! [`offline`]: a policy's cues along a motion recorded elsewhere (`graspcue cues`).
 //!
 //! Invariant: sim time is the only clock; one seeded RNG is passed explicitly.
 
 pub mod grasps;
+pub mod offline;
 pub mod study;
 pub mod trial;
 
@@ -24,6 +26,9 @@ pub enum RecordError {
     Scene(String),
     #[error("log: {0}")]
     Log(String),
+    /// The source log of `graspcue cues` (named in the message) has no usable motion.
+    #[error("{0}")]
+    Source(String),
     #[error(transparent)]
     Dynamics(#[from] graspcue_model::teleop::device::DynamicsError),
 }

@@ -2,7 +2,8 @@
 //!
 //! The cue law is a pure function of the state at the tick's start and of the policy's memory
 //! (`graspcue_model::teleop::cue::compute_cue`); the recorder logs that state (the master's
-//! joint states for a Panda master, the slave's for the impedance device) and the cue computed
+//! joint states for a Panda master, the slave's for the impedance device and for a
+//! `graspcue cues` log, whose slave is the recorded motion) and the cue computed
 //! from it at the same log time. Replay rebuilds the guidance from the log (the pool's logged
 //! poses, scores and classes, each candidate's evaluation recomputed from the scenario), starts
 //! from an empty memory and runs the law over every `/cue` message in order, so a changed value
@@ -55,7 +56,12 @@ pub(crate) fn check_cues(
         .policy(id)
         .ok_or_else(|| ReplayError::Scenario(format!("the scenario has no parameters for {id}")))?;
     let guidance = Guidance::build(scenario.hg1_task(), planned);
-    let panda_master = matches!(scenario.trial.master, MasterKind::Panda { .. });
+    // A `graspcue cues` log has no master: its cues were computed from the logged slave motion.
+    let offline = log
+        .metadata_named("graspcue")
+        .and_then(|m| m.entries.get("command"))
+        .is_some_and(|c| c == "cues");
+    let panda_master = !offline && matches!(scenario.trial.master, MasterKind::Panda { .. });
     let states = if panda_master { master_states } else { slave_states };
     let arm = if panda_master { "/master/joint_states" } else { "/slave/joint_states" };
     let online: BTreeMap<u64, Cost> = log

@@ -90,6 +90,33 @@ impl VerifyReport {
         self.damage.is_empty() && self.checks.iter().all(Check::passed)
     }
 
+    /// The report as JSON: `path`, `passed`, `damage`, `notes`, and per check `name`, `count`,
+    /// `max_error` (the check's own measure: absolute for frames and clouds, relative with a
+    /// floor of 1 for costs and cues), `tolerance`, `passed`, `first_mismatch`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let num = |x: f64| {
+            if x.is_finite() {
+                serde_json::json!(x)
+            } else {
+                serde_json::json!(x.to_string())
+            }
+        };
+        serde_json::json!({
+            "path": self.path.display().to_string(),
+            "passed": self.passed(),
+            "damage": if self.damage.is_empty() { serde_json::Value::Null } else { self.damage.clone().into() },
+            "notes": self.notes,
+            "checks": self.checks.iter().map(|c| serde_json::json!({
+                "name": c.name,
+                "count": c.count,
+                "max_error": num(c.max_error),
+                "tolerance": c.tolerance,
+                "passed": c.passed(),
+                "first_mismatch": c.first_mismatch,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
@@ -519,7 +546,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     // A trial log: every tick's cue, recomputed.
     let run = log.metadata_named("graspcue");
     let command = run.and_then(|m| m.entries.get("command")).map(String::as_str);
-    if command == Some("record") {
+    if matches!(command, Some("record" | "cues")) {
         let policy = run
             .and_then(|m| m.entries.get("policy"))
             .cloned()
