@@ -758,7 +758,32 @@ pub(crate) fn analysis_text(a: &graspcue_analyze::report::Analysis) -> String {
     s
 }
 
+/// An error and its causes, each said once: a cause whose text its wrapper already quotes (an
+/// OS error inside "FILE: read: ...") is not repeated.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out
+}
+
 fn main() -> ExitCode {
+    // Output cut short by a closed pipe (`graspcue dump LOG | head`) ends quietly, as Unix
+    // tools do: the default action of SIGPIPE (Rust ignores it, so writes would fail and
+    // `println!` panic).
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -769,7 +794,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             if e.downcast_ref::<UsageError>().is_some() {
                 ExitCode::from(2)
             } else if e.downcast_ref::<ChecksFailed>().is_some() {
