@@ -626,6 +626,49 @@ fn locomo_params(v: &Validator<'_>, s: &LocomoSection) -> Result<LocomoParams, S
     Ok(p)
 }
 
+/// A TOML error on one line: `line L, column C, field `table.key`: problem` (toml's own
+/// message is several lines with a source excerpt).
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let problem = e.message().trim().replace('\n', " ");
+    let Some(span) = e.span() else {
+        return problem;
+    };
+    let start = span.start.min(text.len());
+    let before = &text[..start];
+    let line = before.matches('\n').count() + 1;
+    let column = before.chars().rev().take_while(|c| *c != '\n').count() + 1;
+    let this_line = text[start..].lines().next().unwrap_or("");
+    let line_text = format!(
+        "{}{}",
+        before.rsplit('\n').next().unwrap_or(""),
+        this_line
+    );
+    // The table the line is in: the nearest header above it.
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let key = line_text
+        .split_once('=')
+        .map(|(k, _)| k.trim().trim_matches('"').to_string())
+        .filter(|k| !k.is_empty() && !k.starts_with('#') && !k.starts_with('['));
+    let field = match (table, key) {
+        (Some(t), Some(k)) => Some(format!("{t}.{k}")),
+        (None, Some(k)) => Some(k),
+        (Some(_), None) if line_text.trim().starts_with('[') => {
+            Some(line_text.trim().trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        }
+        (t, None) => t,
+    };
+    match field {
+        Some(f) => format!("line {line}, column {column}, field `{f}`: {problem}"),
+        None => format!("line {line}, column {column}: {problem}"),
+    }
+}
+
 impl Scenario {
     /// Read, parse and validate a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -640,7 +683,7 @@ impl Scenario {
     pub fn from_text(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message: parse_message(text, &e),
         })?;
         let v = Validator { path };
         let model = Model::panda_with_hand();

@@ -1,0 +1,112 @@
+//! Damaged logs: a trial log truncated at 120 random offsets and a grasp log with 1,000 random
+//! single-byte flips. The reader never panics, never invents a message (everything it returns
+//! is a message of the intact file, byte for byte), loses nothing it could not (the messages it
+//! returns grow with the truncation offset; the whole file gives everything), and reports the
+//! damage whenever something is missing. `dump`, `verify` and `info` on a truncated file exit
+//! without a panic.
+
+mod common;
+use common::*;
+use graspcue_log::mcap_read::{read_bytes, LogContents};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+type Key = (String, u64, Vec<u8>);
+
+fn keys(c: &LogContents) -> Vec<Key> {
+    c.messages
+        .iter()
+        .map(|m| (c.topic_of(m).to_string(), m.log_time, m.data.clone()))
+        .collect()
+}
+
+fn check_subset(intact: &BTreeSet<Key>, got: &LogContents, what: &str) {
+    for k in keys(got) {
+        assert!(
+            intact.contains(&k),
+            "{what}: a message that is not in the intact file ({} at {})",
+            k.0,
+            k.1
+        );
+    }
+}
+
+#[test]
+fn truncated_trial_logs_give_back_what_survived() {
+    let bytes = std::fs::read("datasets/golden/task2-p1-seed2.mcap").unwrap();
+    let whole = read_bytes(&bytes);
+    assert!(whole.damage.is_empty());
+    let all: BTreeSet<Key> = keys(&whole).into_iter().collect();
+    assert_eq!(all.len(), whole.messages.len(), "messages are distinct");
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut offsets: Vec<usize> = (0..120).map(|_| rng.random_range(0..bytes.len())).collect();
+    offsets.extend([0, 1, 7, 8, 9, bytes.len() - 1]);
+    offsets.sort_unstable();
+    let mut last = 0;
+    for off in offsets {
+        let got = read_bytes(&bytes[..off]);
+        check_subset(&all, &got, &format!("cut at {off}"));
+        assert!(
+            got.messages.len() >= last,
+            "cut at {off}: {} messages, fewer than a shorter cut's {last}",
+            got.messages.len()
+        );
+        last = got.messages.len();
+        assert!(!got.damage.is_empty(), "cut at {off}: no damage reported");
+    }
+    // A cut late in the data section keeps most of the log (every complete chunk before it).
+    let late = read_bytes(&bytes[..bytes.len() * 9 / 10]);
+    assert!(
+        late.messages.len() * 10 >= whole.messages.len() * 8,
+        "{} of {}",
+        late.messages.len(),
+        whole.messages.len()
+    );
+}
+
+#[test]
+fn flipped_bytes_never_invent_messages() {
+    let bytes = std::fs::read("datasets/golden/task2-grasps.mcap").unwrap();
+    let whole = read_bytes(&bytes);
+    let all: BTreeSet<Key> = keys(&whole).into_iter().collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(34);
+    let mut damaged_reports = 0;
+    for _ in 0..1000 {
+        let mut b = bytes.clone();
+        let i = rng.random_range(0..b.len());
+        let flip: u8 = rng.random_range(1..=255);
+        b[i] ^= flip;
+        let got = read_bytes(&b);
+        check_subset(&all, &got, &format!("byte {i} ^ {flip:#04x}"));
+        if got.messages.len() < whole.messages.len() {
+            assert!(!got.damage.is_empty(), "byte {i}: messages lost without a damage report");
+        }
+        if !got.damage.is_empty() {
+            damaged_reports += 1;
+        }
+    }
+    // Most flips land in CRC-checked chunks or records and are reported.
+    assert!(damaged_reports > 500, "{damaged_reports} of 1000 flips reported");
+}
+
+#[test]
+fn the_tools_survive_a_truncated_log() {
+    let bytes = std::fs::read("datasets/golden/task1-p7-seed18.mcap").unwrap();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("damage");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let c = cut.to_str().unwrap();
+    for args in [vec!["dump", c], vec!["info", c], vec!["verify", c]] {
+        let (code, _, err) = graspcue(&args);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!([0, 1, 3].contains(&code), "{args:?}: exit {code}: {err}");
+    }
+    // dump says what was lost, and exits 3.
+    let (code, out, err) = graspcue(&["dump", c]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("damaged"), "{err}");
+    assert!(out.lines().count() > 1000);
+}
