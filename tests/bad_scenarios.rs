@@ -41,6 +41,9 @@ fn cases() -> Vec<(&'static str, Box<dyn Fn(&str) -> String>, &'static str)> {
         ("height_string", replace("height_m = 0.0", "height_m = \"low\""), "height_m"),
         ("center_scalar", replace("center_xy_m = [0.5, 0.0]", "center_xy_m = 0.5"), "center_xy_m"),
         ("center_one", replace("center_xy_m = [0.5, 0.0]", "center_xy_m = [0.5]"), "center_xy_m"),
+        ("center_three", replace("center_xy_m = [0.5, 0.0]", "center_xy_m = [0.5, 0.0, 1.0]"), "center_xy_m"),
+        // Inside a tagged table (`kind = "box"`) toml can only point at the table.
+        ("position_four", replace("center_m = [0.40, 0.15, 0.075]", "center_m = [0.40, 0.15, 0.075, 1.0]"), "obstacles"),
         ("q_start_six", replace("q_start_rad = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398]", "q_start_rad = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796]"), "q_start_rad"),
         ("width_float", replace("width = 320", "width = 320.5"), "width"),
         ("keep_table_string", replace("keep_table = false", "keep_table = \"no\""), "keep_table"),

@@ -220,7 +220,9 @@ fn default_table_crop() -> f64 {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ViewSection {
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
+    #[serde(deserialize_with = "exact::array")]
     pub look_at_m: [f64; 3],
 }
 
@@ -262,6 +264,7 @@ pub struct LocomoSection {
 #[serde(deny_unknown_fields)]
 pub struct RobotSection {
     /// Slave joint configuration at the start of a trial; default `q_ready`.
+    #[serde(default, deserialize_with = "exact::option_array")]
     pub q_start_rad: Option<[f64; 7]>,
 }
 
@@ -270,8 +273,10 @@ pub struct RobotSection {
 pub struct TableSection {
     pub height_m: f64,
     #[serde(default = "default_table_center")]
+    #[serde(deserialize_with = "exact::array")]
     pub center_xy_m: [f64; 2],
     #[serde(default = "default_table_size")]
+    #[serde(deserialize_with = "exact::array")]
     pub size_xy_m: [f64; 2],
 }
 
@@ -288,9 +293,12 @@ fn default_table_size() -> [f64; 2] {
 pub enum ObstacleSection {
     Box {
         name: String,
+        #[serde(deserialize_with = "exact::array")]
         center_m: [f64; 3],
+        #[serde(deserialize_with = "exact::array")]
         half_extents_m: [f64; 3],
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         rpy_rad: [f64; 3],
     },
     Hull {
@@ -311,8 +319,10 @@ impl ObstacleSection {
 #[serde(deny_unknown_fields)]
 pub struct ObjectSection {
     pub name: String,
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     #[serde(default)]
+    #[serde(deserialize_with = "exact::array")]
     pub rpy_rad: [f64; 3],
     pub parts: Vec<PartSection>,
 }
@@ -322,15 +332,20 @@ pub struct ObjectSection {
 pub enum PartSection {
     Box {
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         center_m: [f64; 3],
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         rpy_rad: [f64; 3],
+        #[serde(deserialize_with = "exact::array")]
         size_m: [f64; 3],
     },
     Cylinder {
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         center_m: [f64; 3],
         #[serde(default)]
+        #[serde(deserialize_with = "exact::array")]
         rpy_rad: [f64; 3],
         radius_m: f64,
         height_m: f64,
@@ -354,8 +369,10 @@ fn default_dt() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct WaypointSection {
     pub time_secs: f64,
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     #[serde(default)]
+    #[serde(deserialize_with = "exact::array")]
     pub rpy_rad: [f64; 3],
 }
 
@@ -383,8 +400,10 @@ fn default_delta() -> f64 {
 pub struct GraspSection {
     pub name: String,
     pub object: String,
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     #[serde(default)]
+    #[serde(deserialize_with = "exact::array")]
     pub rpy_rad: [f64; 3],
     #[serde(default = "default_opening")]
     pub opening_m: f64,
@@ -432,6 +451,26 @@ pub struct Scenario {
     pub seed: u64,
     /// The trial's parameters: loop, master, operator, policies, log rates.
     pub trial: TrialSetup,
+}
+
+/// Fixed-size arrays that reject a wrong length (serde's arrays accept trailing elements from
+/// TOML and drop them silently).
+mod exact {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        let n = v.len();
+        v.try_into()
+            .map_err(|_| D::Error::invalid_length(n, &format!("an array of {N} numbers").as_str()))
+    }
+
+    pub fn option_array<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        array(d).map(Some)
+    }
 }
 
 /// `R = Rz(y) Ry(p) Rx(r)`.
