@@ -1099,6 +1099,60 @@ struct Scanner<'a> {
     seen_footer: bool,
     seen_summary: bool,
     end_magic_ok: bool,
+    /// Where the summary section starts when the footer's summary CRC does not match it: its
+    /// schema and channel records are then not trusted (a flipped byte there would rename a
+    /// topic), and messages are attributed only through the chunks' own (CRC-checked) records.
+    untrusted_summary_from: Option<usize>,
+}
+
+/// Where the summary section starts when its schema and channel records cannot be trusted
+/// (`None`: they can, or there is no summary). The summary has no per-record CRC, only the
+/// footer's CRC over the whole section, so its records are used only when that CRC holds:
+/// - the summary is found right after the data section's `DataEnd` record (the footer's own
+///   offset is used when it frames the summary, i.e. its records chain exactly to the footer;
+///   bytes inserted or cut earlier shift the footer's offsets but not the summary's content);
+/// - a file cut before its footer, or a footer whose CRC does not match, gets no trust; a
+///   footer with CRC 0 (a writer that does not compute it) keeps the old behaviour.
+fn untrusted_summary(data: &[u8]) -> Option<usize> {
+    const DATA_END: [u8; 9] = [op::DATA_END, 4, 0, 0, 0, 0, 0, 0, 0];
+    let after_data_end = data
+        .windows(9)
+        .rposition(|w| w == DATA_END)
+        .map(|p| p + 9 + 4);
+    let word = |at: usize, n: usize| -> u64 {
+        let mut a = [0u8; 8];
+        a[..n].copy_from_slice(&data[at..at + n]);
+        u64::from_le_bytes(a)
+    };
+    let footer = data
+        .len()
+        .checked_sub(8 + 29)
+        .filter(|f| data.get(*f..*f + 9) == Some(&[op::FOOTER, 20, 0, 0, 0, 0, 0, 0, 0][..]));
+    let Some(footer) = footer else {
+        // No footer: the summary (if any of it is here) cannot be checked.
+        return after_data_end;
+    };
+    let stored = word(footer + 25, 4) as u32;
+    if stored == 0 {
+        return None;
+    }
+    let chains = |start: usize| {
+        let mut at = start;
+        while at + 9 <= footer {
+            at += 9 + word(at + 1, 8) as usize;
+        }
+        at == footer
+    };
+    let stated = word(footer + 9, 8) as usize;
+    let start = [Some(stated), after_data_end]
+        .into_iter()
+        .flatten()
+        .find(|s| *s > 0 && *s <= footer && chains(*s));
+    match start {
+        Some(s) if crc32fast::hash(&data[s..footer + 9 + 16]) == stored => None,
+        Some(s) => Some(s),
+        None => after_data_end.or(Some(stated.min(footer))),
+    }
 }
 
 enum Step {
@@ -1124,6 +1178,7 @@ impl<'a> Scanner<'a> {
             seen_footer: false,
             seen_summary: false,
             end_magic_ok: false,
+            untrusted_summary_from: untrusted_summary(data),
         }
     }
 
@@ -1386,6 +1441,9 @@ impl<'a> Scanner<'a> {
     }
 
     fn add_schema(&mut self, pos: usize, s: SchemaInfo) {
+        if self.untrusted_summary_from.is_some_and(|u| pos >= u) {
+            return;
+        }
         match self.out.schemas.get(&s.id) {
             None => {
                 self.out.schemas.insert(s.id, s);
@@ -1404,6 +1462,9 @@ impl<'a> Scanner<'a> {
     }
 
     fn add_channel(&mut self, pos: usize, c: ChannelInfo) {
+        if self.untrusted_summary_from.is_some_and(|u| pos >= u) {
+            return;
+        }
         match self.out.channels.get(&c.id) {
             None => {
                 self.out.channels.insert(c.id, c);

@@ -119,8 +119,21 @@ fn check(reference: &Reference, c: &LogContents, intact: impl Fn(usize) -> bool,
             k.1
         );
     }
+    // A message of an intact chunk may only go missing when its channel was defined nowhere
+    // trustworthy: its chunk-level record in a damaged chunk, and the summary's copy in a
+    // summary whose CRC fails (then not used: a flipped byte there would rename the topic).
+    let untrusted_definition = c
+        .damage
+        .items
+        .iter()
+        .any(|d| matches!(d.kind, DamageKind::SummaryCrcMismatch { .. }))
+        && c
+            .damage
+            .items
+            .iter()
+            .any(|d| matches!(d.kind, DamageKind::UnknownChannel { .. }));
     for (i, (_, _, ms)) in reference.chunks.iter().enumerate() {
-        if intact(i) {
+        if intact(i) && !untrusted_definition {
             for k in ms {
                 assert!(
                     got.contains_key(k),
