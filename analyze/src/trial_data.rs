@@ -74,9 +74,9 @@ pub struct TickCue {
     pub f: f64,
     /// `alpha(d_u)`.
     pub alpha: f64,
-    /// Distance to the nearest desired grasp, m.
+    /// Distance to the nearest desired grasp, m (infinite when there is none; the log says -1).
     pub d_e_m: f64,
-    /// Distance to the nearest undesired grasp, m.
+    /// Distance to the nearest undesired grasp, m (infinite when there is none).
     pub d_u_m: f64,
     /// Target candidate, -1 when none.
     pub target_grasp: i32,
@@ -473,8 +473,8 @@ fn tick_cue(c: &Cue) -> TickCue {
         zone: c.zone,
         f: c.f,
         alpha: c.alpha,
-        d_e_m: c.d_e_m,
-        d_u_m: c.d_u_m,
+        d_e_m: if c.d_e_m < 0.0 { f64::INFINITY } else { c.d_e_m },
+        d_u_m: if c.d_u_m < 0.0 { f64::INFINITY } else { c.d_u_m },
         target_grasp: c.target_grasp,
     }
 }

@@ -742,9 +742,10 @@ pub mod graspcue_msgs {
             pub f: f64,
             /// Repulsion shaping `alpha(d_u)` of eq. (10).
             pub alpha: f64,
-            /// Distance to the nearest desired grasp, m.
+            /// Distance to the nearest desired grasp, m; -1 when there is none (a log holds no
+            /// NaN or infinity).
             pub d_e_m: f64,
-            /// Distance to the nearest undesired grasp, m.
+            /// Distance to the nearest undesired grasp, m; -1 when there is none.
             pub d_u_m: f64,
             /// Target grasp candidate index, -1 when none.
             pub target_grasp: i32,

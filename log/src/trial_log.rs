@@ -123,6 +123,15 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 }
 
 /// An open trial log.
+/// A distance as logged: itself, or -1 when it does not exist (no candidate of the class).
+pub fn distance_or_none(d_m: f64) -> f64 {
+    if d_m.is_finite() {
+        d_m
+    } else {
+        -1.0
+    }
+}
+
 pub struct TrialLog {
     w: LogWriter,
     model: Model,
@@ -271,8 +280,8 @@ impl TrialLog {
         m.zone = zone_code(cue.zone);
         m.f = cue.f;
         m.alpha = cue.alpha;
-        m.d_e_m = cue.d_e_m;
-        m.d_u_m = cue.d_u_m;
+        m.d_e_m = distance_or_none(cue.d_e_m);
+        m.d_u_m = distance_or_none(cue.d_u_m);
         m.target_grasp = index_i32(cue.target);
         self.w.write(&topics::CUE, stamp_nanos, &self.cue)?;
         if write_series {
@@ -295,6 +304,11 @@ impl TrialLog {
                 cue.d_u_m,
             ];
             for (k, v) in values.iter().enumerate() {
+                // No sample where the value does not exist (a distance without candidates):
+                // a log holds no NaN or infinity, and a plot shows a gap.
+                if !v.is_finite() {
+                    continue;
+                }
                 self.series_msgs[k].data[0] = *v;
                 self.w
                     .write(&self.series_topics[k], stamp_nanos, &self.series_msgs[k])?;

@@ -19,7 +19,7 @@ use graspcue_log::mcap_read::LogContents;
 use graspcue_log::msgs::{Cost, JointState};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
-use graspcue_log::trial_log::zone_code;
+use graspcue_log::trial_log::{distance_or_none, zone_code};
 use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
 use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, PolicyId};
 use graspcue_model::teleop::MasterKind;
@@ -133,8 +133,8 @@ pub(crate) fn check_cues(
         for (name, logged, recomputed) in [
             ("f", m.f, cue.f),
             ("alpha", m.alpha, cue.alpha),
-            ("d_e_m", m.d_e_m, cue.d_e_m),
-            ("d_u_m", m.d_u_m, cue.d_u_m),
+            ("d_e_m", m.d_e_m, distance_or_none(cue.d_e_m)),
+            ("d_u_m", m.d_u_m, distance_or_none(cue.d_u_m)),
         ] {
             scalars.compare(rel(logged, recomputed), mismatch(name.into(), logged, recomputed));
         }
