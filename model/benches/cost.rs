@@ -3,13 +3,16 @@
 //! gradient ≤ 50 µs (seed 000 needed 0.2 s per update; this is what lets HG-1 run at 1 kHz).
 //! `path_ik/50` (re-solving the warm-started post-grasp IK for a new grasp) is measured in the
 //! same run: HG-1 needs it whenever the grasp the hand would make changes.
+//! `hg1/50_samples_tick` is one whole HG-1 update (the path continued by one tick's IK, then `H`
+//! and its gradient) while the hand moves 0.1 mm between ticks, as it does at 1 kHz.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::cost::{path_cost, CostParams};
-use graspcue_model::panda::{Data, IkOptions, Model};
+use graspcue_model::panda::{Data, IkOptions, Jacobian, JointVector, Model};
 use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathOptions};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
 use graspcue_model::scene::Polytope;
+use graspcue_model::teleop::hg1::{hg1_cue, Hg1Memory, Hg1Params, Hg1Task};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
 
@@ -97,6 +100,39 @@ fn bench(c: &mut Criterion) {
                 &path.q,
                 &options,
             )
+        })
+    });
+    let task = Hg1Task {
+        world_from_object: samples[0].world_from_com,
+        samples: samples.clone(),
+        obstacles: obstacles.clone(),
+        cost: params,
+    };
+    let world_from_hand = samples[0].world_from_com * grasp;
+    let mut memory = Hg1Memory {
+        path_q: path.q.clone(),
+        ..Hg1Memory::default()
+    };
+    let hg1 = Hg1Params::default();
+    let mut tick = 0u64;
+    c.bench_function("hg1/50_samples_tick", |b| {
+        b.iter(|| {
+            // The hand alternates between two poses 0.1 mm apart: one tick's motion each update.
+            tick += 1;
+            let dx = if tick % 2 == 0 { 0.0 } else { 1e-4 };
+            let hand = Isometry3::translation(dx, 0.0, 0.0) * world_from_hand;
+            hg1_cue(
+                &model,
+                &mut data,
+                &hg1,
+                &task,
+                &mut memory,
+                &path.q[0],
+                &JointVector::zeros(),
+                black_box(&hand),
+                &Jacobian::zeros(),
+            )
+            .gradient_base
         })
     });
 }

@@ -16,10 +16,11 @@
 //! The base-frame gradient (HG-1's `∂H/∂x`, eq. 6) is `R̄_c(0) ∂H/∂ε`, with the object's
 //! orientation at the first sample.
 
+use crate::linalg::Cholesky6;
 use crate::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model, NQ};
 use crate::scene::trajectory::Sample;
 use crate::scene::Polytope;
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 
 /// Parameters of the cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -162,31 +163,15 @@ pub fn path_cost(
         per_sample.push(h);
         total += h * params.dt_secs;
         if with_gradient {
-            // J⁺ᵀ ∂h/∂qᵀ = (J Jᵀ)⁻¹ J ∂h/∂qᵀ.
             frame_jacobian_into(data, FrameId::Tcp, &mut jac);
             let jjt: Matrix6<f64> = jac * jac.transpose();
-            match jjt.cholesky() {
-                Some(chol) => {
-                    let z = chol.solve(&(jac * dh_dq));
-                    let r = s.world_from_com.rotation.to_rotation_matrix();
-                    let rt = r.matrix().transpose();
-                    let gt = rt * z.fixed_rows::<3>(0);
-                    let gr = rt * z.fixed_rows::<3>(3);
-                    grad += Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z) * params.dt_secs;
-                }
+            match sample_gradient(&jac, &jjt, &dh_dq, &s.world_from_com) {
+                Some(g) => grad += g * params.dt_secs,
                 None => singular.push(k),
             }
         }
     }
-    let gradient_base = match samples.first() {
-        Some(s) => {
-            let r = s.world_from_com.rotation.to_rotation_matrix();
-            let gt = r * grad.fixed_rows::<3>(0);
-            let gr = r * grad.fixed_rows::<3>(3);
-            Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z)
-        }
-        None => Vector6::zeros(),
-    };
+    let gradient_base = gradient_in_base(&grad, samples);
     PathCost {
         total,
         per_sample,
@@ -197,16 +182,46 @@ pub fn path_cost(
     }
 }
 
+/// One sample's term of eq. (4) before the `dt` weight: `∂h/∂ε = R̄_cᵀ J⁺ᵀ (∂h/∂q)ᵀ` with
+/// `J⁺ᵀ (∂h/∂q)ᵀ = (J Jᵀ)⁻¹ J (∂h/∂q)ᵀ`, object frame. `jac` is the TCP Jacobian at the sample's
+/// configuration and `jjt` is `J Jᵀ`; `None` when `J Jᵀ` is singular (J rank-deficient).
+#[inline]
+pub fn sample_gradient(
+    jac: &Jacobian,
+    jjt: &Matrix6<f64>,
+    dh_dq: &JointVector,
+    world_from_com: &Isometry3<f64>,
+) -> Option<Vector6<f64>> {
+    let chol = Cholesky6::new(jjt)?;
+    let z = chol.solve(&(jac * dh_dq));
+    let r = world_from_com.rotation.to_rotation_matrix();
+    let rt = r.matrix().transpose();
+    let gt = rt * z.fixed_rows::<3>(0);
+    let gr = rt * z.fixed_rows::<3>(3);
+    Some(Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z))
+}
+
+/// `∂H/∂x = R̄_c(0) ∂H/∂ε`: the object-frame gradient in the base frame, at the object's
+/// orientation at the first sample (zero without samples).
+pub fn gradient_in_base(gradient_object: &Vector6<f64>, samples: &[Sample]) -> Vector6<f64> {
+    match samples.first() {
+        Some(s) => {
+            let r = s.world_from_com.rotation.to_rotation_matrix();
+            let gt = r * gradient_object.fixed_rows::<3>(0);
+            let gr = r * gradient_object.fixed_rows::<3>(3);
+            Vector6::new(gt.x, gt.y, gt.z, gr.x, gr.y, gr.z)
+        }
+        None => Vector6::zeros(),
+    }
+}
+
 /// Apply the gradient's perturbation `ε` to a grasp: `^c p_g + ε_t`, `exp([ε_r]×) ^c R_g`.
-pub fn perturb_grasp(
-    com_from_grasp: &nalgebra::Isometry3<f64>,
-    epsilon: &Vector6<f64>,
-) -> nalgebra::Isometry3<f64> {
+pub fn perturb_grasp(com_from_grasp: &Isometry3<f64>, epsilon: &Vector6<f64>) -> Isometry3<f64> {
     let dt = Vector3::new(epsilon[0], epsilon[1], epsilon[2]);
     let dr = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(
         epsilon[3], epsilon[4], epsilon[5],
     ));
-    nalgebra::Isometry3::from_parts(
+    Isometry3::from_parts(
         nalgebra::Translation3::from(com_from_grasp.translation.vector + dt),
         dr * com_from_grasp.rotation,
     )

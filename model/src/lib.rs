@@ -18,6 +18,7 @@
 //! - [`cost`]: the collision cost of seed 000 eqs. (1)–(2) and its gradient (eqs. (3)–(4)).
 //! - [`contact`]: ground-truth contact of the executed motion (parry3d).
 //! - [`evaluate`]: one grasp against a task: path, cost, gradient, ground truth.
+//! - [`linalg`]: the 6×6 Cholesky solve of the IK and of eq. (4), unrolled.
 //! - [`locomo`]: LoCoMo grasp generation on point clouds (seed 001 §II.B–C), gripper models.
 //! - [`camera`]: the simulated RGB-D camera.
 //! - [`teleop`]: the laws of the teleoperation loop: masters, slave, couplings, cue policies,
@@ -27,6 +28,7 @@ pub mod camera;
 pub mod contact;
 pub mod cost;
 pub mod evaluate;
+pub mod linalg;
 pub mod locomo;
 pub mod panda;
 pub mod post_grasp;

@@ -2,8 +2,8 @@
 
 use graspcue_model::panda::{
     self, body_point_jacobian, body_points, coriolis, crba, fk, frame_jacobian, friction, gravity,
-    ik, point_jacobian, potential_energy, rnea, Data, FrameId, IkOptions, IkStatus, JointVector,
-    Model, NQ,
+    ik, ik_from, point_jacobian, potential_energy, rnea, Data, FrameId, IkOptions, IkStatus,
+    JointVector, Model, TcpKinematics, NQ,
 };
 use graspcue_model::se3::{orientation_error, Transform};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -376,6 +376,52 @@ fn ik_warm_start_stays_on_the_branch() {
     assert!(result.converged());
     assert!(result.iterations <= 10, "{} iterations", result.iterations);
     assert!((result.q - q0).amax() < 0.1);
+}
+
+#[test]
+fn ik_from_known_kinematics_is_ik_without_restarts_bit_for_bit() {
+    // The warm start's kinematics given (as HG-1 keeps them from the previous tick) change no
+    // bit of the result, whatever the number of iterations (including 0, a converged start,
+    // and starts at a joint limit, where the IK freezes joints); `data` ends at fk(result.q).
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut check = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for n in 0..400 {
+        let mut q0 = random_q(&model, &mut rng, 0.0);
+        if n % 5 == 0 {
+            q0[n % NQ] = model.q_max_rad[n % NQ];
+        }
+        fk(&model, &mut data, &q0);
+        let at_q0 = data.world_from(FrameId::Tcp).to_isometry();
+        let step = match n % 4 {
+            0 => 0.0,
+            1 => 1e-4,
+            2 => 1e-2,
+            _ => 0.1,
+        };
+        let target = Isometry3::from_parts(
+            Translation3::new(step, -0.5 * step, step),
+            UnitQuaternion::from_euler_angles(step, 0.0, -step),
+        ) * at_q0;
+        let options = IkOptions {
+            max_iterations: 1 + n % 4,
+            restarts: 0,
+            posture_gain: if n % 2 == 0 { 0.0 } else { 0.05 },
+            ..IkOptions::default()
+        };
+        let want = ik(&model, &mut data, &target, &q0, &options);
+        let start = TcpKinematics::at_warm_start(&model, &mut data, &q0);
+        let got = ik_from(&model, &mut data, &target, &start, &options);
+        assert_eq!(got, want, "case {n}");
+        assert_eq!(
+            got.q.map(f64::to_bits),
+            want.q.map(f64::to_bits),
+            "case {n}"
+        );
+        fk(&model, &mut check, &got.q);
+        assert_eq!(data.world_from_frame, check.world_from_frame, "case {n}");
+    }
 }
 
 #[test]

@@ -16,7 +16,8 @@
 //! The result is a value: convergence, non-convergence and unreachable targets all come back
 //! as an [`IkResult`] with the residual, never as a panic.
 
-use super::{fk, frame_jacobian, Data, FrameId, JointVector, Model, NQ};
+use super::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model, NQ};
+use crate::linalg::Cholesky6;
 use crate::se3::{orientation_error, Transform};
 use nalgebra::{Isometry3, Matrix6, SMatrix, Vector6};
 
@@ -97,6 +98,115 @@ pub fn max_reach_m(model: &Model) -> f64 {
     upper + fore + hand
 }
 
+/// What one damped-least-squares iteration needs at a joint vector `q`: the TCP pose, the TCP
+/// Jacobian `J` and `J Jᵀ`, all from an [`fk`] at `q`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TcpKinematics {
+    pub q: JointVector,
+    pub world_from_tcp: Transform,
+    pub jac: Jacobian,
+    /// `J Jᵀ`.
+    pub jjt: Matrix6<f64>,
+}
+
+impl TcpKinematics {
+    /// From the last [`fk`] in `data`, which must have been at `q`.
+    pub fn from_fk(data: &Data, q: &JointVector) -> TcpKinematics {
+        let mut k = TcpKinematics {
+            q: *q,
+            world_from_tcp: data.world_from_frame[9],
+            jac: Jacobian::zeros(),
+            jjt: Matrix6::zeros(),
+        };
+        k.set_from_fk(data, q);
+        k
+    }
+
+    /// [`TcpKinematics::from_fk`] written in place (no copy of the 6×7 and 6×6 matrices).
+    #[inline]
+    pub fn set_from_fk(&mut self, data: &Data, q: &JointVector) {
+        self.q = *q;
+        self.world_from_tcp = data.world_from_frame[9];
+        frame_jacobian_into(data, FrameId::Tcp, &mut self.jac);
+        self.jjt = self.jac * self.jac.transpose();
+    }
+
+    /// [`fk`] at `q` clamped to the joint limits (where [`ik`] starts from a warm start `q`),
+    /// then [`TcpKinematics::from_fk`].
+    pub fn at_warm_start(model: &Model, data: &mut Data, q: &JointVector) -> TcpKinematics {
+        let q = clamp(model, q);
+        fk(model, data, &q);
+        TcpKinematics::from_fk(data, &q)
+    }
+}
+
+/// [`ik`] without restarts from a warm start whose kinematics are known: the first iteration
+/// takes the TCP pose, `J` and `J Jᵀ` from `start` instead of running [`fk`].
+///
+/// `start.q` must lie within the joint limits (as every `q` that [`ik`] returns for a finite
+/// target does) and `start` must be [`TcpKinematics::from_fk`] at it; then the result is
+/// bit-identical to `ik(model, data, target, &start.q, options)` with `options.restarts = 0`.
+/// `options.restarts` is ignored.
+///
+/// On return `data` holds [`fk`] at the returned `q` (the solve's last evaluation, or an
+/// [`fk`] run here when the start already met the tolerances).
+pub fn ik_from(
+    model: &Model,
+    data: &mut Data,
+    world_from_tcp_target: &Isometry3<f64>,
+    start: &TcpKinematics,
+    options: &IkOptions,
+) -> IkResult {
+    let target = Transform::from_isometry(world_from_tcp_target);
+    let result = match invalid_input(&target, &start.q) {
+        Some(invalid) => invalid,
+        None => {
+            let posture = options.posture.unwrap_or_else(|| model.q_mid());
+            let result = solve_from(
+                model,
+                data,
+                &target,
+                start.q,
+                &posture,
+                options,
+                Some(start),
+            );
+            mark_unreachable(model, &target, result)
+        }
+    };
+    if result.iterations == 0 {
+        fk(model, data, &result.q);
+    }
+    result
+}
+
+/// The [`IkStatus::InvalidInput`] result when the target or the warm start holds a non-finite
+/// number.
+fn invalid_input(target: &Transform, q_warm: &JointVector) -> Option<IkResult> {
+    let finite = target.rotation.iter().all(|v| v.is_finite())
+        && target.translation.iter().all(|v| v.is_finite())
+        && q_warm.iter().all(|v| v.is_finite());
+    (!finite).then_some(IkResult {
+        q: *q_warm,
+        status: IkStatus::InvalidInput,
+        position_error_m: f64::INFINITY,
+        rotation_error_rad: f64::INFINITY,
+        iterations: 0,
+        seed_index: 0,
+    })
+}
+
+/// A failed solve whose target lies beyond the arm's reach becomes [`IkStatus::Unreachable`].
+fn mark_unreachable(model: &Model, target: &Transform, mut result: IkResult) -> IkResult {
+    if result.status != IkStatus::Converged {
+        let shoulder = model.dh[0].origin_in_parent();
+        if (target.translation - shoulder).norm() > max_reach_m(model) {
+            result.status = IkStatus::Unreachable;
+        }
+    }
+    result
+}
+
 /// Solve `world_from_tcp(q) = target` starting from `q_warm`.
 pub fn ik(
     model: &Model,
@@ -106,18 +216,8 @@ pub fn ik(
     options: &IkOptions,
 ) -> IkResult {
     let target = Transform::from_isometry(world_from_tcp_target);
-    let finite = target.rotation.iter().all(|v| v.is_finite())
-        && target.translation.iter().all(|v| v.is_finite())
-        && q_warm.iter().all(|v| v.is_finite());
-    if !finite {
-        return IkResult {
-            q: *q_warm,
-            status: IkStatus::InvalidInput,
-            position_error_m: f64::INFINITY,
-            rotation_error_rad: f64::INFINITY,
-            iterations: 0,
-            seed_index: 0,
-        };
+    if let Some(invalid) = invalid_input(&target, q_warm) {
+        return invalid;
     }
     let posture = options.posture.unwrap_or_else(|| model.q_mid());
     let mut best: Option<IkResult> = None;
@@ -128,7 +228,7 @@ pub fn ik(
         } else {
             restart_seed(model, seed_index)
         };
-        let mut result = solve_from(model, data, &target, seed, &posture, options);
+        let mut result = solve_from(model, data, &target, seed, &posture, options, None);
         total_iterations += result.iterations;
         result.seed_index = seed_index;
         let better = match &best {
@@ -148,13 +248,7 @@ pub fn ik(
     }
     let mut best = best.expect("at least one seed is tried");
     best.iterations = total_iterations;
-    if best.status != IkStatus::Converged {
-        let shoulder = model.dh[0].origin_in_parent();
-        if (target.translation - shoulder).norm() > max_reach_m(model) {
-            best.status = IkStatus::Unreachable;
-        }
-    }
-    best
+    mark_unreachable(model, &target, best)
 }
 
 fn clamp(model: &Model, q: &JointVector) -> JointVector {
@@ -189,6 +283,9 @@ fn halton(mut index: usize, base: usize) -> f64 {
     r
 }
 
+/// Damped least squares from `q`. `known`, if given, is the kinematics at `q` (then
+/// `known.q == q`): the first iteration uses it instead of [`fk`]; every later one runs [`fk`],
+/// so when the loop ends after at least one step `data` holds [`fk`] at the returned `q`.
 fn solve_from(
     model: &Model,
     data: &mut Data,
@@ -196,11 +293,19 @@ fn solve_from(
     mut q: JointVector,
     posture: &JointVector,
     options: &IkOptions,
+    mut known: Option<&TcpKinematics>,
 ) -> IkResult {
     let mut iterations = 0;
+    let mut jac = Jacobian::zeros();
     loop {
-        fk(model, data, &q);
-        let current = data.world_from_frame[9];
+        let start = known.take();
+        let current = match start {
+            Some(k) => k.world_from_tcp,
+            None => {
+                fk(model, data, &q);
+                data.world_from_frame[9]
+            }
+        };
         let dp = target.translation - current.translation;
         let dr = orientation_error(&target.rotation, &current.rotation);
         let (pos_err, rot_err) = (dp.norm(), dr.norm());
@@ -226,7 +331,10 @@ fn solve_from(
         }
         iterations += 1;
         let e = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
-        let mut jac = frame_jacobian(data, FrameId::Tcp);
+        match start {
+            Some(k) => jac = k.jac,
+            None => frame_jacobian_into(data, FrameId::Tcp, &mut jac),
+        }
         let lambda2 = options.damping * options.damping + 0.5 * e.norm_squared();
         // The posture pull fades with the error, so the last steps are pure Gauss–Newton and
         // an exact warm start does not move.
@@ -234,9 +342,13 @@ fn solve_from(
         let mut dq = JointVector::zeros();
         // Joints at a limit whose step would push further out are frozen (their column
         // removed) and the step recomputed, so the other joints take over instead of stalling.
-        for _pass in 0..2 {
-            let jjt: Matrix6<f64> = jac * jac.transpose();
-            let Some(chol) = (jjt + Matrix6::identity() * lambda2).cholesky() else {
+        for pass in 0..2 {
+            // The second pass has columns frozen, so J Jᵀ is the known one only on the first.
+            let jjt: Matrix6<f64> = match start {
+                Some(k) if pass == 0 => k.jjt,
+                _ => jac * jac.transpose(),
+            };
+            let Some(chol) = Cholesky6::new(&(jjt + Matrix6::identity() * lambda2)) else {
                 break;
             };
             dq = jac.transpose() * chol.solve(&e);
@@ -278,7 +390,7 @@ fn solve_from(
 /// TCP Jacobian (seed 000 eq. (3)), `dx = [dp; dθ]` in the base frame. Requires a prior
 /// [`fk`] at that solution. `None` when `J` is rank-deficient.
 pub fn tcp_jacobian_pseudo_inverse(data: &Data) -> Option<SMatrix<f64, NQ, 6>> {
-    let jac = frame_jacobian(data, FrameId::Tcp);
+    let jac = super::frame_jacobian(data, FrameId::Tcp);
     let jjt: Matrix6<f64> = jac * jac.transpose();
     let inv = jjt.cholesky()?.inverse();
     Some(jac.transpose() * inv)

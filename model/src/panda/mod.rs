@@ -22,7 +22,7 @@ mod kinematics;
 
 pub use dynamics::{coriolis, crba, forward_dynamics, friction, gravity, potential_energy, rnea};
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
-pub use ik::{ik, IkOptions, IkResult, IkStatus};
+pub use ik::{ik, ik_from, IkOptions, IkResult, IkStatus, TcpKinematics};
 pub use kinematics::{
     body_point_jacobian, body_points, fk, frame_jacobian, frame_jacobian_into, point_jacobian,
     point_jacobian_into, tcp_pose,

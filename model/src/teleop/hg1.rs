@@ -4,7 +4,11 @@
 //! `^r x_c`; its post-grasp joint path `q(t) = IK(^r x_c(t) ^c x_g)` (seed 000 §II), solved as a
 //! continuation of the previous tick's path (each sample warm-started from its own previous
 //! solution; the grasp moves little in one tick, so a few Gauss–Newton steps suffice); `H` and
-//! `∂H/∂x` through eqs. (1)–(4) ([`crate::cost::path_cost`]); then eq. (6):
+//! `∂H/∂x` through eqs. (1)–(4), exactly as [`crate::cost::path_cost`] on the continued path but
+//! in the same pass over the samples: the cost reads the IK's last forward kinematics, and the
+//! TCP pose, `J` and `J Jᵀ` it computes at each sample (kept in [`Hg1Memory`]) are that
+//! sample's first Gauss–Newton iteration on the next tick, so one sample costs one `fk` per
+//! step instead of one per step plus two; then eq. (6):
 //! `tau = -B xd_M - K_m Q ∂H/∂xᵀ`. Our gradient is already a 6-vector in the base frame
 //! (translation, then a small rotation about the TCP), so `Q` is the identity on it.
 //!
@@ -19,8 +23,10 @@
 //! not converge are kept at their best effort and counted (`unconverged`).
 
 use super::Vector6;
-use crate::cost::{path_cost, CostParams};
-use crate::panda::{ik, Data, IkOptions, IkStatus, Jacobian, JointVector, Model};
+use crate::cost::{configuration_cost, gradient_in_base, sample_gradient, CostParams};
+use crate::panda::{
+    ik_from, Data, IkOptions, IkStatus, Jacobian, JointVector, Model, TcpKinematics,
+};
 use crate::scene::trajectory::Sample;
 use crate::scene::Polytope;
 use nalgebra::{Isometry3, Vector3};
@@ -84,10 +90,20 @@ pub struct Hg1Task {
     pub cost: CostParams,
 }
 
-/// The continuation's memory: the previous tick's path.
+/// The continuation's memory: the previous tick's path, and what the cost already computed
+/// at it.
 #[derive(Clone, Debug, Default)]
 pub struct Hg1Memory {
+    /// The path `q(t)` at `Hg1Task::samples`; the state of the continuation.
     pub path_q: Vec<JointVector>,
+    /// The TCP pose, `J` and `J Jᵀ` at each `path_q[k]`, which eq. (4) needed there last tick
+    /// and which are this tick's first Gauss–Newton iteration from `path_q[k]`. Derived from
+    /// `path_q`: an entry whose `q` is not `path_q[k]` (or a missing one) is recomputed by
+    /// [`fk`](crate::panda::fk), so editing `path_q` alone stays correct.
+    pub kinematics: Vec<TcpKinematics>,
+    /// Scratch for eq. (1)'s smallest `d_i` per obstacle, which `configuration_cost` lowers
+    /// (HG-1 does not report it).
+    pub nearest_m: Vec<f64>,
 }
 
 /// One HG-1 update.
@@ -140,40 +156,69 @@ pub fn hg1_cue(
     jac_tcp: &Jacobian,
 ) -> Hg1Cue {
     let com_from_grasp = task.world_from_object.inverse() * world_from_hand;
-    if memory.path_q.len() != task.samples.len() {
-        memory.path_q = vec![*q; task.samples.len()];
+    let n = task.samples.len();
+    if memory.path_q.len() != n {
+        memory.path_q = vec![*q; n];
     }
+    if memory.kinematics.len() != n {
+        memory.kinematics.clear();
+        for qk in &memory.path_q {
+            memory
+                .kinematics
+                .push(TcpKinematics::at_warm_start(model, data, qk));
+        }
+    }
+    memory.nearest_m.clear();
+    memory.nearest_m.resize(task.obstacles.len(), f64::INFINITY);
     let options = IkOptions {
         max_iterations: params.ik_iterations,
         restarts: 0,
         posture_gain: 0.0,
         ..IkOptions::default()
     };
+    let dt = task.cost.dt_secs;
     let mut unconverged = 0;
-    for (s, qk) in task.samples.iter().zip(memory.path_q.iter_mut()) {
-        let r = ik(
+    let mut cost_h = 0.0;
+    let mut gradient_object = Vector6::zeros();
+    // One pass over the samples does the IK and eqs. (1)–(4) there, as `path_cost` would on the
+    // finished path (the same operations in the same order, so the same bits): the IK's last
+    // `fk` is at the returned `q`, and the cost's `J` and `J Jᵀ` there start the next tick's IK.
+    for (k, s) in task.samples.iter().enumerate() {
+        if memory.kinematics[k].q != memory.path_q[k] {
+            memory.kinematics[k] = TcpKinematics::at_warm_start(model, data, &memory.path_q[k]);
+        }
+        let r = ik_from(
             model,
             data,
             &(s.world_from_com * com_from_grasp),
-            qk,
+            &memory.kinematics[k],
             &options,
         );
         if r.status != IkStatus::Converged {
             unconverged += 1;
         }
-        *qk = r.q;
+        // `data` holds fk at r.q.
+        let kin = &mut memory.kinematics[k];
+        kin.set_from_fk(data, &r.q);
+        let mut dh_dq = JointVector::zeros();
+        let h = configuration_cost(
+            model,
+            data,
+            &task.obstacles,
+            task.cost.delta_m,
+            Some(&mut dh_dq),
+            &mut memory.nearest_m,
+        );
+        cost_h += h * dt;
+        // A rank-deficient J skips the sample's gradient term, as in `path_cost`.
+        if let Some(g) = sample_gradient(&kin.jac, &kin.jjt, &dh_dq, &s.world_from_com) {
+            gradient_object += g * dt;
+        }
+        memory.path_q[k] = r.q;
     }
-    let cost = path_cost(
-        model,
-        data,
-        &task.obstacles,
-        &task.samples,
-        &memory.path_q,
-        &task.cost,
-        true,
-    );
+    let gradient_base = gradient_in_base(&gradient_object, &task.samples);
     let twist: Vector6 = jac_tcp * qd;
-    let gradient: Vector6 = -cost.gradient_base * params.km;
+    let gradient: Vector6 = -gradient_base * params.km;
     let mut damping = Vector6::zeros();
     for i in 0..3 {
         damping[i] = -params.damping_n_s_per_m * twist[i];
@@ -199,9 +244,9 @@ pub fn hg1_cue(
         wrench: (shaped + damping) * f,
         f,
         distance_m,
-        cost_h: cost.total,
-        gradient_object: cost.gradient_object,
-        gradient_base: cost.gradient_base,
+        cost_h,
+        gradient_object,
+        gradient_base,
         unconverged,
     }
 }
@@ -309,6 +354,7 @@ mod continuation_tests {
         // Continuing from the exact path, the cue's cost is that path's, and the wrench eq. (6).
         let mut memory = Hg1Memory {
             path_q: path.q.clone(),
+            ..Hg1Memory::default()
         };
         let params = Hg1Params::default();
         let qd = JointVector::from_column_slice(&[0.1, -0.2, 0.0, 0.1, 0.0, 0.05, 0.0]);
@@ -369,6 +415,48 @@ mod continuation_tests {
     }
 
     #[test]
+    fn the_cost_is_path_cost_of_the_continued_path_bit_for_bit() {
+        // H and its gradient, computed inside the continuation from the IK's own kinematics,
+        // are exactly `path_cost` on the path it leaves in memory, tick after tick (also from
+        // an empty memory and after the memory's path was edited).
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let (task, path, world_from_hand) = top_down_grasp(&model, &mut data);
+        let params = Hg1Params::default();
+        let jac = Jacobian::zeros();
+        let mut memory = Hg1Memory::default();
+        for k in 0..12 {
+            if k == 6 {
+                memory.path_q = path.q.clone();
+            }
+            let hand = Isometry3::translation(0.001 * k as f64, 0.0, 0.0) * world_from_hand;
+            let cue = hg1_cue(
+                &model,
+                &mut data,
+                &params,
+                &task,
+                &mut memory,
+                &path.q[0],
+                &JointVector::zeros(),
+                &hand,
+                &jac,
+            );
+            let want = path_cost(
+                &model,
+                &mut data,
+                &task.obstacles,
+                &task.samples,
+                &memory.path_q,
+                &task.cost,
+                true,
+            );
+            assert_eq!(cue.cost_h.to_bits(), want.total.to_bits(), "tick {k}");
+            assert_eq!(cue.gradient_object, want.gradient_object, "tick {k}");
+            assert_eq!(cue.gradient_base, want.gradient_base, "tick {k}");
+        }
+    }
+
+    #[test]
     fn the_continuation_follows_a_moving_hand() {
         // Tick after tick the hand moves 0.5 mm; the continued path stays converged and equal to
         // the IK solved afresh from the previous path (the same branch).
@@ -377,6 +465,7 @@ mod continuation_tests {
         let (task, path, world_from_hand) = top_down_grasp(&model, &mut data);
         let mut memory = Hg1Memory {
             path_q: path.q.clone(),
+            ..Hg1Memory::default()
         };
         let params = Hg1Params::default();
         let jac = Jacobian::zeros();
