@@ -776,14 +776,6 @@ fn error_text(e: &anyhow::Error) -> String {
 }
 
 fn main() -> ExitCode {
-    // Output cut short by a closed pipe (`graspcue dump LOG | head`) ends quietly, as Unix
-    // tools do: the default action of SIGPIPE (Rust ignores it, so writes would fail and
-    // `println!` panic).
-    #[cfg(unix)]
-    // SAFETY: setting a signal's disposition to its default before any thread starts.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -791,6 +783,16 @@ fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
+    // Output cut short by a closed pipe (`graspcue dump LOG | head`) ends quietly, as Unix
+    // tools do: the default action of SIGPIPE (Rust ignores it, so writes would fail and
+    // `println!` panic). Not for `rerun`, whose viewer connection must fail as an error.
+    #[cfg(unix)]
+    if !matches!(cli.command, Command::Rerun(_)) {
+        // SAFETY: setting a signal's disposition to its default before any thread starts.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        }
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
