@@ -119,7 +119,10 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     // A Rerun recording of one trial: Task II with HG-2, the first seed (else the first trial).
     let shown = trial_logs
         .iter()
-        .find(|l| l.file_name().is_some_and(|n| n.to_string_lossy().starts_with("task2-P7-")))
+        .find(|l| {
+            l.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("task2-P7-"))
+        })
         .or(trial_logs.first());
     let rrd = match shown {
         Some(log) => {
@@ -148,7 +151,11 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         verify_path.display(),
         analysis.report_html.display(),
         analysis.report_md.display(),
-        rrd.map_or(String::new(), |r| format!(", the Rerun recording {} (open with `rerun {}`)", r.display(), r.display()))
+        rrd.map_or(String::new(), |r| format!(
+            ", the Rerun recording {} (open with `rerun {}`)",
+            r.display(),
+            r.display()
+        ))
     );
     if !failed.is_empty() {
         return Err(ChecksFailed(format!("verification failed for {}", failed.join(", "))).into());

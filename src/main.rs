@@ -680,7 +680,10 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&serde_json::Value::Array(reports))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::Value::Array(reports))?
+                );
             }
             if failed.is_empty() {
                 Ok(())
@@ -746,7 +749,10 @@ pub(crate) fn analysis_text(a: &graspcue_analyze::report::Analysis) -> String {
         s.push_str(&format!("skipped {}: {why}\n", f.display()));
     }
     for c in &a.claims {
-        s.push_str(&format!("claim ({}): {} -> {}\n", c.source, c.claim, c.verdict));
+        s.push_str(&format!(
+            "claim ({}): {} -> {}\n",
+            c.source, c.claim, c.verdict
+        ));
     }
     s.push_str(&format!(
         "tables: {}\nfigures: {}\nreport: {} and {}\n",

@@ -61,27 +61,44 @@ fn check_png(path: &Path) {
     assert!(w >= 400 && h >= 300, "{}: {w}x{h}", path.display());
     let non_white = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
     let frac = non_white as f64 / (w * h) as f64;
-    assert!(frac > 0.02, "{} is nearly blank ({frac:.4})", path.display());
+    assert!(
+        frac > 0.02,
+        "{} is nearly blank ({frac:.4})",
+        path.display()
+    );
     let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
     colours.sort_unstable();
     colours.dedup();
-    assert!(colours.len() >= 8, "{}: only {} colours", path.display(), colours.len());
+    assert!(
+        colours.len() >= 8,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
     let dark_in_title = (0..w)
         .flat_map(|x| (0..40.min(h)).map(move |y| (x, y)))
         .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|c| *c < 100))
         .count();
-    assert!(dark_in_title > 50, "{}: no title text drawn ({dark_in_title} dark pixels)", path.display());
+    assert!(
+        dark_in_title > 50,
+        "{}: no title text drawn ({dark_in_title} dark pixels)",
+        path.display()
+    );
 }
 
 /// An SVG parses as XML and carries text (axis labels) and drawn shapes.
 fn check_svg(path: &Path) {
     let text = std::fs::read_to_string(path).unwrap();
-    let doc = roxmltree::Document::parse(&text)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc =
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let texts = doc.descendants().filter(|n| n.has_tag_name("text")).count();
     let shapes = doc
         .descendants()
-        .filter(|n| ["polyline", "rect", "circle", "path", "polygon", "line"].iter().any(|t| n.has_tag_name(*t)))
+        .filter(|n| {
+            ["polyline", "rect", "circle", "path", "polygon", "line"]
+                .iter()
+                .any(|t| n.has_tag_name(*t))
+        })
         .count();
     assert!(texts >= 5, "{}: {texts} text elements", path.display());
     assert!(shapes >= 10, "{}: {shapes} shapes", path.display());
@@ -95,7 +112,10 @@ fn check_report(out: &Path) -> (String, String) {
     for part in md.split("](").skip(1) {
         let target = &part[..part.find(')').unwrap()];
         assert!(!target.starts_with("http"), "external link {target}");
-        assert!(out.join(target).is_file(), "report.md links to missing {target}");
+        assert!(
+            out.join(target).is_file(),
+            "report.md links to missing {target}"
+        );
         links += 1;
     }
     assert!(links >= 10, "report.md has {links} links");
@@ -107,14 +127,19 @@ fn check_report(out: &Path) -> (String, String) {
             .strip_prefix("data:image/png;base64,")
             .unwrap_or_else(|| panic!("report.html loads an external image {src}"));
         use base64::Engine;
-        let bytes = base64::engine::general_purpose::STANDARD.decode(data).unwrap();
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(data)
+            .unwrap();
         image::load_from_memory(&bytes).expect("inlined PNG decodes");
         images += 1;
     }
     assert!(images >= 4, "report.html inlines {images} images");
     for part in html.split("href=\"").skip(1) {
         let target = &part[..part.find('"').unwrap()];
-        assert!(out.join(target).is_file(), "report.html links to missing {target}");
+        assert!(
+            out.join(target).is_file(),
+            "report.html links to missing {target}"
+        );
     }
     (md, html)
 }
@@ -129,7 +154,10 @@ fn golden_logs_analyze_into_tables_figures_and_report() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("analyzed 3 trial logs and 1 grasp logs"), "{stdout}");
+    assert!(
+        stdout.contains("analyzed 3 trial logs and 1 grasp logs"),
+        "{stdout}"
+    );
     for f in [
         "tables/trials.csv",
         "tables/trials.parquet",
@@ -149,7 +177,12 @@ fn golden_logs_analyze_into_tables_figures_and_report() {
     let ticks: Vec<PathBuf> = std::fs::read_dir(out.join("tables"))
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("ticks_"))
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("ticks_")
+        })
         .collect();
     assert_eq!(ticks.len(), 1, "{ticks:?}");
     let text = std::fs::read_to_string(&ticks[0]).unwrap();
@@ -164,8 +197,14 @@ fn golden_logs_analyze_into_tables_figures_and_report() {
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
-    let png: Vec<&PathBuf> = figs.iter().filter(|p| p.extension().unwrap() == "png").collect();
-    let svg: Vec<&PathBuf> = figs.iter().filter(|p| p.extension().unwrap() == "svg").collect();
+    let png: Vec<&PathBuf> = figs
+        .iter()
+        .filter(|p| p.extension().unwrap() == "png")
+        .collect();
+    let svg: Vec<&PathBuf> = figs
+        .iter()
+        .filter(|p| p.extension().unwrap() == "svg")
+        .collect();
     let mut stems: Vec<String> = png
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
@@ -228,12 +267,22 @@ fn trial_table_matches_the_recorders_summary() {
     assert_eq!(recorded.len(), 4);
     assert_eq!(analyzed.len(), 4);
     for r in &recorded {
-        let log = Path::new(&r["log"]).file_name().unwrap().to_string_lossy().into_owned();
+        let log = Path::new(&r["log"])
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         let a = analyzed
             .iter()
             .find(|a| a["trial"] == log)
             .unwrap_or_else(|| panic!("{log} not analysed"));
-        for (rk, ak) in [("task", "task"), ("policy", "policy"), ("seed", "seed"), ("outcome", "outcome"), ("retargets", "retargets")] {
+        for (rk, ak) in [
+            ("task", "task"),
+            ("policy", "policy"),
+            ("seed", "seed"),
+            ("outcome", "outcome"),
+            ("retargets", "retargets"),
+        ] {
             assert_eq!(r[rk], a[ak], "{log}: {rk}");
         }
         let num = |s: &str| s.parse::<f64>().ok();
@@ -243,10 +292,19 @@ fn trial_table_matches_the_recorders_summary() {
         }
         // The recorder sums the slave TCP's steps during the reach from its state; analyze
         // recomputes the TCP by FK of the logged joint states.
-        let (x, y) = (num(&r["hand_path_m"]).unwrap(), num(&a["hand_path_m"]).unwrap());
-        assert!((x - y).abs() <= 1e-3 + 1e-3 * x, "{log}: hand path {x} vs {y}");
+        let (x, y) = (
+            num(&r["hand_path_m"]).unwrap(),
+            num(&a["hand_path_m"]).unwrap(),
+        );
+        assert!(
+            (x - y).abs() <= 1e-3 + 1e-3 * x,
+            "{log}: hand path {x} vs {y}"
+        );
         assert_eq!(r["grasp_class"], a["grasp_class"], "{log}: class");
-        match (num(&r["collision_time_secs"]), num(&a["collision_time_secs"])) {
+        match (
+            num(&r["collision_time_secs"]),
+            num(&a["collision_time_secs"]),
+        ) {
             (Some(x), Some(y)) => assert!((x - y).abs() < 1e-9, "{log}: collision {x} vs {y}"),
             (x, y) => assert_eq!(x, y, "{log}: collision time"),
         }
@@ -255,7 +313,10 @@ fn trial_table_matches_the_recorders_summary() {
     let groups = read_csv(&report.join("tables/policies.csv"));
     assert_eq!(groups.len(), 2);
     for g in &groups {
-        let of: Vec<_> = analyzed.iter().filter(|a| a["policy"] == g["policy"]).collect();
+        let of: Vec<_> = analyzed
+            .iter()
+            .filter(|a| a["policy"] == g["policy"])
+            .collect();
         assert_eq!(g["n"], of.len().to_string());
         let succ = of.iter().filter(|a| a["outcome"] == "success").count() as f64;
         let rate: f64 = g["success_rate"].parse().unwrap();
@@ -291,7 +352,9 @@ fn trial_table_matches_the_recorders_summary() {
         .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
         .map(|p| {
             let (_, dump, _) = graspcue(&["dump", p.to_str().unwrap()]);
-            dump.lines().filter(|l| l.starts_with("/slave/joint_states ")).count()
+            dump.lines()
+                .filter(|l| l.starts_with("/slave/joint_states "))
+                .count()
         })
         .sum();
     assert_eq!(ticks, expected);
@@ -321,7 +384,10 @@ fn analyze_rejects_what_is_not_a_study() {
         out.join("r2").to_str().unwrap(),
     ]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("none of the inputs is a graspcue log"), "{err}");
+    assert!(
+        err.contains("none of the inputs is a graspcue log"),
+        "{err}"
+    );
     let (code, _, _) = graspcue(&["analyze", "--out", "x"]);
     assert_eq!(code, 2);
 }

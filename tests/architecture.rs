@@ -127,7 +127,11 @@ fn model_tree() -> BTreeSet<String> {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo tree runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .filter_map(|l| l.split_whitespace().next().map(str::to_string))
@@ -138,7 +142,10 @@ fn model_tree() -> BTreeSet<String> {
 #[test]
 fn model_pulls_in_no_io_crates() {
     let all = model_tree();
-    assert!(all.contains("nalgebra") && all.contains("parry3d-f64"), "{all:?}");
+    assert!(
+        all.contains("nalgebra") && all.contains("parry3d-f64"),
+        "{all:?}"
+    );
     let forbidden = [
         "mcap",
         "serde",

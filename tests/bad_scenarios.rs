@@ -16,7 +16,8 @@ fn cases() -> Vec<(&'static str, Box<dyn Fn(&str) -> String>, &'static str)> {
             t.replacen(from, to, 1)
         })
     };
-    let fixed = |to: &'static str| -> Box<dyn Fn(&str) -> String> { Box::new(move |_| to.to_string()) };
+    let fixed =
+        |to: &'static str| -> Box<dyn Fn(&str) -> String> { Box::new(move |_| to.to_string()) };
     vec![
         // Syntax.
         ("unclosed_string", replace("name = \"task2\"", "name = \"task2"), "line"),
@@ -103,8 +104,22 @@ fn every_malformed_scenario_gives_one_line_naming_the_file_and_field() {
         std::fs::write(&file, edit(&text)).unwrap();
         let out = dir.join(format!("{name}.mcap"));
         for args in [
-            vec!["record", "--scenario", file.to_str().unwrap(), "--policy", "P1", "--out", out.to_str().unwrap()],
-            vec!["grasps", "--scenario", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+            vec![
+                "record",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--policy",
+                "P1",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            vec![
+                "grasps",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
         ] {
             let (code, _, err) = graspcue(&args);
             let ok = code == 1
@@ -123,10 +138,22 @@ fn every_malformed_scenario_gives_one_line_naming_the_file_and_field() {
     std::fs::write(&garbage, [0xff_u8, 0x00, 0xc3, 0x28, 0x9f]).unwrap();
     let missing = dir.join("does-not-exist.toml");
     for file in [&garbage, &missing] {
-        let (code, _, err) = graspcue(&["record", "--scenario", file.to_str().unwrap(), "--policy", "P1"]);
+        let (code, _, err) = graspcue(&[
+            "record",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--policy",
+            "P1",
+        ]);
         if code != 1 || err.trim().lines().count() != 1 || !err.contains(file.to_str().unwrap()) {
             failures.push(format!("{}: exit {code}: {err}", file.display()));
         }
     }
-    assert!(failures.is_empty(), "{} of {} cases:\n{}", failures.len(), cases.len() + 2, failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases:\n{}",
+        failures.len(),
+        cases.len() + 2,
+        failures.join("\n")
+    );
 }

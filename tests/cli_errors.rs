@@ -9,14 +9,26 @@ use std::process::{Command, Stdio};
 #[test]
 fn a_missing_file_says_its_os_error_once() {
     for args in [
-        vec!["record", "--scenario", "/nonexistent/s.toml", "--policy", "P1", "--out", "/tmp/never.mcap"],
+        vec![
+            "record",
+            "--scenario",
+            "/nonexistent/s.toml",
+            "--policy",
+            "P1",
+            "--out",
+            "/tmp/never.mcap",
+        ],
         vec!["verify", "/nonexistent/x.mcap"],
         vec!["info", "/nonexistent/x.mcap"],
     ] {
         let (code, _, err) = graspcue(&args);
         assert_eq!(code, 1, "{args:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert_eq!(err.matches("No such file or directory").count(), 1, "{args:?}: {err}");
+        assert_eq!(
+            err.matches("No such file or directory").count(),
+            1,
+            "{args:?}: {err}"
+        );
         assert!(err.contains("/nonexistent/"), "{err}");
     }
 }

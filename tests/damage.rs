@@ -81,14 +81,20 @@ fn flipped_bytes_never_invent_messages() {
         let got = read_bytes(&b);
         check_subset(&all, &got, &format!("byte {i} ^ {flip:#04x}"));
         if got.messages.len() < whole.messages.len() {
-            assert!(!got.damage.is_empty(), "byte {i}: messages lost without a damage report");
+            assert!(
+                !got.damage.is_empty(),
+                "byte {i}: messages lost without a damage report"
+            );
         }
         if !got.damage.is_empty() {
             damaged_reports += 1;
         }
     }
     // Most flips land in CRC-checked chunks or records and are reported.
-    assert!(damaged_reports > 500, "{damaged_reports} of 1000 flips reported");
+    assert!(
+        damaged_reports > 500,
+        "{damaged_reports} of 1000 flips reported"
+    );
 }
 
 #[test]

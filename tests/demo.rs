@@ -24,13 +24,22 @@ fn the_demo_writes_verified_logs_a_report_and_a_rerun_recording() {
     assert_eq!(verify.matches(": ok\n").count(), 57, "{verify}");
     assert!(!verify.contains("FAILED"));
     // The analysis: every table, the report in both formats.
-    for f in ["trials.csv", "trials.parquet", "policies.csv", "policies.parquet", "ticks.parquet"] {
+    for f in [
+        "trials.csv",
+        "trials.parquet",
+        "policies.csv",
+        "policies.parquet",
+        "ticks.parquet",
+    ] {
         assert!(out.join("report/tables").join(f).is_file(), "{f}");
     }
     let md = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     for part in md.split("](").skip(1) {
         let target = &part[..part.find(')').unwrap()];
-        assert!(out.join("report").join(target).is_file(), "missing {target}");
+        assert!(
+            out.join("report").join(target).is_file(),
+            "missing {target}"
+        );
     }
     let policies = std::fs::read_to_string(out.join("report/tables/policies.csv")).unwrap();
     assert_eq!(policies.lines().count(), 1 + 18, "{policies}");
@@ -42,11 +51,18 @@ fn the_demo_writes_verified_logs_a_report_and_a_rerun_recording() {
         .args(["rrd", "verify", rrd.to_str().unwrap()])
         .env("RERUN_ANALYTICS", "0")
         .output()
-        .unwrap_or_else(|e| panic!("`{rerun}` must be installed (scripts/test installs rerun-sdk 0.36.3): {e}"));
+        .unwrap_or_else(|e| {
+            panic!("`{rerun}` must be installed (scripts/test installs rerun-sdk 0.36.3): {e}")
+        });
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
     // It ends by saying where everything went.
     let last = stdout.lines().last().unwrap();
-    for what in ["verify.txt", "report.html", "report.md", "task2-P7-seed1.rrd"] {
+    for what in [
+        "verify.txt",
+        "report.html",
+        "report.md",
+        "task2-P7-seed1.rrd",
+    ] {
         assert!(last.contains(what), "{last}");
     }
 }

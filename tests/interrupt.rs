@@ -12,7 +12,9 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 fn dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("interrupt").join(name);
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("interrupt")
+        .join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -26,7 +28,9 @@ fn interrupt_after(args: &[&str], delay_ms: u64) -> (i32, String) {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(delay_ms));
-    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
     let out = child.wait_with_output().unwrap();
     (
         out.status.code().unwrap_or(-1),
@@ -47,10 +51,21 @@ fn record_interrupted_at_random_moments_leaves_a_verified_log() {
         let delay = rng.random_range(150..1500);
         let path = d.join(format!("cut-{k}.mcap"));
         let (code, err) = interrupt_after(
-            &["record", "--scenario", &scenario_path("task1.toml"), "--policy", "P7", "--out", path.to_str().unwrap()],
+            &[
+                "record",
+                "--scenario",
+                &scenario_path("task1.toml"),
+                "--policy",
+                "P7",
+                "--out",
+                path.to_str().unwrap(),
+            ],
             delay,
         );
-        assert!(code == 130 || code == 0, "after {delay} ms: exit {code}: {err}");
+        assert!(
+            code == 130 || code == 0,
+            "after {delay} ms: exit {code}: {err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
         verifies(&path);
     }
@@ -63,10 +78,25 @@ fn study_interrupted_at_random_moments_leaves_verified_logs_and_its_table() {
         let d = dir(&format!("study-{k}"));
         let delay = rng.random_range(1500..4000);
         let (code, err) = interrupt_after(
-            &["study", "--scenarios", "task2", "--policies", "P1,P7", "--reps", "4", "--jobs", "2", "--out", d.to_str().unwrap()],
+            &[
+                "study",
+                "--scenarios",
+                "task2",
+                "--policies",
+                "P1,P7",
+                "--reps",
+                "4",
+                "--jobs",
+                "2",
+                "--out",
+                d.to_str().unwrap(),
+            ],
             delay,
         );
-        assert!(code == 130 || code == 0, "after {delay} ms: exit {code}: {err}");
+        assert!(
+            code == 130 || code == 0,
+            "after {delay} ms: exit {code}: {err}"
+        );
         let table = std::fs::read_to_string(d.join("trials.csv")).unwrap();
         let rows = table.lines().count() - 1;
         let logs: Vec<PathBuf> = std::fs::read_dir(&d)
@@ -74,7 +104,11 @@ fn study_interrupted_at_random_moments_leaves_verified_logs_and_its_table() {
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
             .collect();
-        assert_eq!(logs.len(), rows, "after {delay} ms: the table lists every log written");
+        assert_eq!(
+            logs.len(),
+            rows,
+            "after {delay} ms: the table lists every log written"
+        );
         for l in &logs {
             verifies(l);
         }

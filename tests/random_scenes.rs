@@ -26,7 +26,10 @@ fn v3(r: &mut ChaCha8Rng, lo: [f64; 3], hi: [f64; 3]) -> String {
 fn random_scenario(r: &mut ChaCha8Rng, k: usize) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "name = \"random{k}\"\nseed = {k}\n");
-    let _ = writeln!(s, "[table]\nheight_m = 0.0\ncenter_xy_m = [0.5, 0.0]\nsize_xy_m = [0.9, 1.2]\n");
+    let _ = writeln!(
+        s,
+        "[table]\nheight_m = 0.0\ncenter_xy_m = [0.5, 0.0]\nsize_xy_m = [0.9, 1.2]\n"
+    );
     for i in 0..r.random_range(0..4) {
         let _ = writeln!(
             s,
@@ -73,7 +76,10 @@ fn random_scenario(r: &mut ChaCha8Rng, k: usize) -> String {
         "[camera]\nwidth = 48\nheight = 36\nhfov_rad = 1.0\nnoise_sigma_m = 0.0005\n[[camera.views]]\nposition_m = [0.5, 0.0, 0.9]\nlook_at_m = [{x:.3}, {y:.3}, 0.0]\n"
     );
     let _ = writeln!(s, "[locomo]\ncandidate_voxel_m = 0.01\ntop_k = 8\n");
-    let _ = writeln!(s, "[operator]\nintuitive_grasp = \"g\"\n\n[trial]\ntimeout_secs = 0.4\n");
+    let _ = writeln!(
+        s,
+        "[operator]\nintuitive_grasp = \"g\"\n\n[trial]\ntimeout_secs = 0.4\n"
+    );
     s
 }
 
@@ -82,7 +88,9 @@ fn non_finite_fields(path: &Path) -> Vec<String> {
     let log = read_file(path).unwrap();
     let mut bad = Vec::new();
     for m in &log.messages {
-        let Some(schema) = log.schema_of(m) else { continue };
+        let Some(schema) = log.schema_of(m) else {
+            continue;
+        };
         let Some(Ok(decoded)) = graspcue_log::msgs::Decoded::decode(&schema.name, &m.data) else {
             continue;
         };
@@ -131,12 +139,21 @@ fn a_thousand_random_scenes() {
                     unreachable += 1;
                 }
                 assert!(e.cost.total.is_finite(), "scene {k}: H = {}", e.cost.total);
-                assert!(e.cost.gradient_object.iter().all(|v| v.is_finite()), "scene {k}");
-                assert!(e.cost.gradient_base.iter().all(|v| v.is_finite()), "scene {k}");
+                assert!(
+                    e.cost.gradient_object.iter().all(|v| v.is_finite()),
+                    "scene {k}"
+                );
+                assert!(
+                    e.cost.gradient_base.iter().all(|v| v.is_finite()),
+                    "scene {k}"
+                );
             }
             Err(err) => assert!(!err.to_string().is_empty()),
         }
-        let plan = graspcue_record::grasps::plan_grasps(&scenario, &mut ChaCha8Rng::seed_from_u64(k as u64));
+        let plan = graspcue_record::grasps::plan_grasps(
+            &scenario,
+            &mut ChaCha8Rng::seed_from_u64(k as u64),
+        );
         if let Ok(plan) = &plan {
             for c in &plan.candidates {
                 assert!(c.score.is_finite(), "scene {k}: LoCoMo R = {}", c.score);
@@ -145,10 +162,19 @@ fn a_thousand_random_scenes() {
         if k % 40 == 0 && plan.is_ok() {
             std::fs::write(&path, &text).unwrap();
             let out = dir.join(format!("random{k}.mcap"));
-            let policy = Policy::with_defaults(if k % 80 == 0 { PolicyId::P7 } else { PolicyId::P2 }).unwrap();
-            let (result, _) = graspcue_record::trial::record_trial(&scenario, &path, policy, k as u64, &out, &stop)
-                .unwrap_or_else(|e| panic!("scene {k}: {e}"));
-            *outcomes.entry(result.outcome.as_str().to_string()).or_insert(0) += 1;
+            let policy = Policy::with_defaults(if k % 80 == 0 {
+                PolicyId::P7
+            } else {
+                PolicyId::P2
+            })
+            .unwrap();
+            let (result, _) = graspcue_record::trial::record_trial(
+                &scenario, &path, policy, k as u64, &out, &stop,
+            )
+            .unwrap_or_else(|e| panic!("scene {k}: {e}"));
+            *outcomes
+                .entry(result.outcome.as_str().to_string())
+                .or_insert(0) += 1;
             let bad = non_finite_fields(&out);
             assert!(bad.is_empty(), "scene {k}: {:?}", &bad[..bad.len().min(5)]);
             trials += 1;

@@ -61,13 +61,21 @@ fn write_bag(path: &Path, what: Break) -> u64 {
         metadata: BTreeMap::new(),
     };
     let js_ch = w
-        .add_raw_channel(&channel("/joint_states", JointState::TYPE_NAME, JointState::DEFINITION))
+        .add_raw_channel(&channel(
+            "/joint_states",
+            JointState::TYPE_NAME,
+            JointState::DEFINITION,
+        ))
         .unwrap();
     let tf_ch = w
         .add_raw_channel(&channel("/tf", TFMessage::TYPE_NAME, TFMessage::DEFINITION))
         .unwrap();
     let other = w
-        .add_raw_channel(&channel("/franka/robot_mode", StringMsg::TYPE_NAME, StringMsg::DEFINITION))
+        .add_raw_channel(&channel(
+            "/franka/robot_mode",
+            StringMsg::TYPE_NAME,
+            StringMsg::DEFINITION,
+        ))
         .unwrap();
     let t0: u64 = 1_734_000_000_000_000_000;
     let victim = states.len() / 2;
@@ -85,7 +93,11 @@ fn write_bag(path: &Path, what: Break) -> u64 {
             velocity: order
                 .iter()
                 .map(|&i| {
-                    let limit = if i < 7 { 0.99 * model.dq_max_rad_per_s[i] } else { f64::INFINITY };
+                    let limit = if i < 7 {
+                        0.99 * model.dq_max_rad_per_s[i]
+                    } else {
+                        f64::INFINITY
+                    };
                     js.velocity[i].clamp(-limit, limit)
                 })
                 .collect(),
@@ -98,7 +110,9 @@ fn write_bag(path: &Path, what: Break) -> u64 {
             match what {
                 // position 5 is panda_joint4 in this order.
                 Break::Limit => m.position[5] = model.q_max_rad[3] + 0.05,
-                Break::Stamp => m.header.stamp = graspcue_log::msgs::Time::from_nanos(t - 50_000_000),
+                Break::Stamp => {
+                    m.header.stamp = graspcue_log::msgs::Time::from_nanos(t - 50_000_000)
+                }
                 // position 7 is panda_joint2 in this order.
                 Break::Speed => m.velocity[7] = 1.2 * model.dq_max_rad_per_s[1],
                 _ => {}
@@ -107,7 +121,11 @@ fn write_bag(path: &Path, what: Break) -> u64 {
         w.write_raw(js_ch, t, t, &m.encode().unwrap()).unwrap();
         // The robot_state_publisher's /tf, from the joint state as published.
         let q = JointVector::from_fn(|j, _| {
-            let k = m.name.iter().position(|n| *n == format!("panda_joint{}", j + 1)).unwrap();
+            let k = m
+                .name
+                .iter()
+                .position(|n| *n == format!("panda_joint{}", j + 1))
+                .unwrap();
             m.position[k]
         });
         let mut tf = robot_transforms(&model, &q, js.position[7] + js.position[8], t);
@@ -116,7 +134,9 @@ fn write_bag(path: &Path, what: Break) -> u64 {
         }
         w.write_raw(tf_ch, t, t, &tf.encode().unwrap()).unwrap();
         if k % 50 == 0 {
-            let s = StringMsg { data: "move".into() };
+            let s = StringMsg {
+                data: "move".into(),
+            };
             w.write_raw(other, t, t, &s.encode().unwrap()).unwrap();
         }
     }
@@ -131,7 +151,12 @@ fn a_foreign_bag_gets_an_honest_verify() {
     let (code, out, err) = graspcue(&["verify", bag.to_str().unwrap()]);
     assert_eq!(code, 0, "{out}{err}");
     // What it checked, with counts.
-    for (check, min) in [("robot_tf", 1000), ("joint_limits", 1000), ("time_order", 100), ("decode", 100)] {
+    for (check, min) in [
+        ("robot_tf", 1000),
+        ("joint_limits", 1000),
+        ("time_order", 100),
+        ("decode", 100),
+    ] {
         let line = out
             .lines()
             .find(|l| l.trim_start().starts_with(check))
@@ -150,7 +175,10 @@ fn a_foreign_bag_gets_an_honest_verify() {
     assert!(info.contains("/franka/robot_mode"), "{info}");
     let (code, dump, err) = graspcue(&["dump", bag.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    assert!(dump.lines().any(|l| l.starts_with("/joint_states ")), "{dump}");
+    assert!(
+        dump.lines().any(|l| l.starts_with("/joint_states ")),
+        "{dump}"
+    );
 }
 
 #[test]
@@ -170,7 +198,10 @@ fn a_foreign_bag_with_a_wrong_frame_a_joint_beyond_its_limit_or_a_stamp_going_ba
             .find(|l| l.trim_start().starts_with(check))
             .unwrap();
         assert!(line.contains("FIRST MISMATCH"), "{line}");
-        assert!(line.contains(&graspcue_log::dump::format_time(t)), "{check}: wanted time {t} in {line}");
+        assert!(
+            line.contains(&graspcue_log::dump::format_time(t)),
+            "{check}: wanted time {t} in {line}"
+        );
         let failing = out.lines().filter(|l| l.contains("FIRST MISMATCH")).count();
         assert_eq!(failing, 1, "{out}");
     }

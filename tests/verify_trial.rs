@@ -60,10 +60,21 @@ fn verify(path: &Path) -> (i32, String) {
 
 #[test]
 fn every_golden_trial_log_verifies_with_its_cues_recomputed() {
-    for f in ["task1-p7-seed18.mcap", "task2-p1-seed2.mcap", "task2-p2-seed6.mcap"] {
+    for f in [
+        "task1-p7-seed18.mcap",
+        "task2-p1-seed2.mcap",
+        "task2-p2-seed6.mcap",
+    ] {
         let (code, out) = verify(Path::new(&golden(f)));
         assert_eq!(code, 0, "{out}");
-        for check in ["cue_raw", "cue_shaped", "informative_torques", "cue_scalars", "cue_zone_target", "cost_offline"] {
+        for check in [
+            "cue_raw",
+            "cue_shaped",
+            "informative_torques",
+            "cue_scalars",
+            "cue_zone_target",
+            "cost_offline",
+        ] {
             let line = out
                 .lines()
                 .find(|l| l.trim_start().starts_with(check))
@@ -74,18 +85,31 @@ fn every_golden_trial_log_verifies_with_its_cues_recomputed() {
     }
     // HG-1's online cost, recomputed at every update.
     let (_, out) = verify(Path::new(&golden("task2-p2-seed6.mcap")));
-    assert!(out.lines().any(|l| l.trim_start().starts_with("cost_online") && !l.contains(" 0 values")), "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.trim_start().starts_with("cost_online") && !l.contains(" 0 values")),
+        "{out}"
+    );
 }
 
 fn tampered_cue_fails_at_its_tick(file: &str, index: usize) {
     let dst = scratch(&format!("cue-{file}"));
-    let t = tamper::<Cue>(&golden(file), &dst, "/cue", |k, _| k == index, |c| c.cue_shaped[1] += 1e-3);
+    let t = tamper::<Cue>(
+        &golden(file),
+        &dst,
+        "/cue",
+        |k, _| k == index,
+        |c| c.cue_shaped[1] += 1e-3,
+    );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
     let want = format!("/cue at {}: cue_shaped[1]", format_time(t));
     assert!(out.contains(&want), "wanted {want:?} in\n{out}");
     // Only the changed value fails: every other check of the cue passes.
-    let failing: Vec<&str> = out.lines().filter(|l| l.contains("FIRST MISMATCH")).collect();
+    let failing: Vec<&str> = out
+        .lines()
+        .filter(|l| l.contains("FIRST MISMATCH"))
+        .collect();
     assert_eq!(failing.len(), 1, "{out}");
 }
 
@@ -116,7 +140,13 @@ fn an_informative_torque_or_target_changed_on_one_tick_is_caught() {
     );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
-    assert!(out.contains(&format!("/cue at {}: informative_torques_nm[3]", format_time(t))), "{out}");
+    assert!(
+        out.contains(&format!(
+            "/cue at {}: informative_torques_nm[3]",
+            format_time(t)
+        )),
+        "{out}"
+    );
     let dst = scratch("target.mcap");
     let t = tamper::<Cue>(
         &golden("task1-p7-seed18.mcap"),
@@ -127,7 +157,10 @@ fn an_informative_torque_or_target_changed_on_one_tick_is_caught() {
     );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
-    assert!(out.contains(&format!("/cue at {}: target_grasp", format_time(t))), "{out}");
+    assert!(
+        out.contains(&format!("/cue at {}: target_grasp", format_time(t))),
+        "{out}"
+    );
 }
 
 #[test]
@@ -142,7 +175,10 @@ fn an_online_hg1_cost_changed_is_caught() {
     );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
-    assert!(out.contains(&format!("/cost at {}: gradient_base[4]", format_time(t))), "{out}");
+    assert!(
+        out.contains(&format!("/cost at {}: gradient_base[4]", format_time(t))),
+        "{out}"
+    );
 }
 
 /// The gap the issue names: the H of a candidate whose post-grasp path is unreachable, changed
@@ -163,18 +199,36 @@ fn an_unreachable_candidates_cost_changed_is_caught() {
         .expect("Task II's pool has an unreachable candidate")
         .index;
     let dst = scratch("unreachable-h.mcap");
-    tamper::<GraspRanking>(&src, &dst, "/grasps/ranking", |_, _| true, |r| {
-        let c = r.candidates.iter_mut().find(|c| c.index == victim).unwrap();
-        c.cost_h += 1.0;
-    });
+    tamper::<GraspRanking>(
+        &src,
+        &dst,
+        "/grasps/ranking",
+        |_, _| true,
+        |r| {
+            let c = r.candidates.iter_mut().find(|c| c.index == victim).unwrap();
+            c.cost_h += 1.0;
+        },
+    );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
-    assert!(out.contains(&format!("candidate {victim}: logged H")), "{out}");
+    assert!(
+        out.contains(&format!("candidate {victim}: logged H")),
+        "{out}"
+    );
     let dst = scratch("unreachable-cost.mcap");
-    tamper::<Cost>(&src, &dst, "/cost", |_, c| c.grasp_index == victim as i32, |c| c.cost_h += 1.0);
+    tamper::<Cost>(
+        &src,
+        &dst,
+        "/cost",
+        |_, c| c.grasp_index == victim as i32,
+        |c| c.cost_h += 1.0,
+    );
     let (code, out) = verify(&dst);
     assert_eq!(code, 3, "{out}");
-    assert!(out.contains(&format!("/cost candidate {victim}: cost_h")), "{out}");
+    assert!(
+        out.contains(&format!("/cost candidate {victim}: cost_h")),
+        "{out}"
+    );
 }
 
 /// Guidance (P8) and collision-aware guidance (P9) logs, recorded fresh, verify too.
@@ -196,15 +250,27 @@ fn guidance_trials_verify_with_their_cues_recomputed() {
         assert_eq!(code, 0, "{err}");
         let (code, text) = verify(&out);
         assert_eq!(code, 0, "{text}");
-        let line = text.lines().find(|l| l.trim_start().starts_with("cue_shaped")).unwrap();
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("cue_shaped"))
+            .unwrap();
         let count: usize = line.split_whitespace().nth(1).unwrap().parse().unwrap();
         assert!(count > 1000, "{line}");
         // And a change on one tick is found there.
         let bad = scratch(&format!("task2-{policy}-bad.mcap"));
-        let t = tamper::<Cue>(out.to_str().unwrap(), &bad, "/cue", |k, _| k == 1500, |c| c.cue_shaped[0] -= 1e-4);
+        let t = tamper::<Cue>(
+            out.to_str().unwrap(),
+            &bad,
+            "/cue",
+            |k, _| k == 1500,
+            |c| c.cue_shaped[0] -= 1e-4,
+        );
         let (code, text) = verify(&bad);
         assert_eq!(code, 3, "{text}");
-        assert!(text.contains(&format!("/cue at {}: cue_shaped[0]", format_time(t))), "{text}");
+        assert!(
+            text.contains(&format!("/cue at {}: cue_shaped[0]", format_time(t))),
+            "{text}"
+        );
     }
 }
 
@@ -224,7 +290,10 @@ fn verify_text_and_json_of_the_golden_logs() {
         // The JSON holds the same checks with the same counts as the text.
         for c in report["checks"].as_array().unwrap() {
             let name = c["name"].as_str().unwrap();
-            let line = out.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))).unwrap();
+            let line = out
+                .lines()
+                .find(|l| l.trim_start().starts_with(&format!("{name} ")))
+                .unwrap();
             let count: u64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
             assert_eq!(c["count"].as_u64().unwrap(), count, "{name}");
         }

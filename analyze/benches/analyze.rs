@@ -34,7 +34,12 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let n: usize = files
                 .par_iter()
-                .map(|f| graspcue_log::mcap_read::read_file(f).unwrap().messages.len())
+                .map(|f| {
+                    graspcue_log::mcap_read::read_file(f)
+                        .unwrap()
+                        .messages
+                        .len()
+                })
                 .sum();
             assert!(n > 1_000_000);
         })

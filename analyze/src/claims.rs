@@ -81,8 +81,7 @@ pub fn welch_ci(a: &[f64], b: &[f64]) -> Option<(f64, f64)> {
     if se2 <= 0.0 {
         return Some((d, d));
     }
-    let df = se2 * se2
-        / (va * va / (a.len() as f64 - 1.0) + vb * vb / (b.len() as f64 - 1.0));
+    let df = se2 * se2 / (va * va / (a.len() as f64 - 1.0) + vb * vb / (b.len() as f64 - 1.0));
     let t = StudentsT::new(0.0, 1.0, df).ok()?.inverse_cdf(0.975);
     Some((d - t * se2.sqrt(), d + t * se2.sqrt()))
 }
@@ -130,7 +129,12 @@ const HG1: [&str; 5] = ["P2", "P3", "P4", "P5", "P6"];
 /// Evaluate every claim.
 pub fn evaluate(groups: &[GroupRow], trials: &[&TrialData]) -> Vec<Claim> {
     let times = times(trials);
-    let t = |task: &str, p: &str| times.get(&(task.to_string(), p.to_string())).cloned().unwrap_or_default();
+    let t = |task: &str, p: &str| {
+        times
+            .get(&(task.to_string(), p.to_string()))
+            .cloned()
+            .unwrap_or_default()
+    };
     let mut out = Vec::new();
 
     // 1. HG-2 vs no cues.
@@ -174,7 +178,11 @@ pub fn evaluate(groups: &[GroupRow], trials: &[&TrialData]) -> Vec<Claim> {
             .collect();
         let horizontal = p1
             .iter()
-            .filter(|t| t.grasp_part.as_deref().is_some_and(|p| p.contains("horizontal")))
+            .filter(|t| {
+                t.grasp_part
+                    .as_deref()
+                    .is_some_and(|p| p.contains("horizontal"))
+            })
             .count();
         let share = horizontal as f64 / p1.len().max(1) as f64;
         let coll = g.collision_rate.unwrap_or(0.0);
@@ -263,7 +271,10 @@ pub fn evaluate(groups: &[GroupRow], trials: &[&TrialData]) -> Vec<Claim> {
             })
             .collect();
         let (verdict, result) = if rates.is_empty() {
-            (Verdict::NotTestable, "no HG-1 trials in the study".to_string())
+            (
+                Verdict::NotTestable,
+                "no HG-1 trials in the study".to_string(),
+            )
         } else {
             let lo = rates.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
             let hi = rates.iter().map(|r| r.1).fold(0.0f64, f64::max);
@@ -420,7 +431,9 @@ fn hg2_shape(trials: &[&TrialData]) -> Claim {
                 jump_max = jump_max.max((w[1].1 - w[0].1).abs());
             }
         }
-        if t.grasp_class() == Some(graspcue_log::msgs::GraspCandidate::CLASS_DESIRED) && trial_peak > 0.0 {
+        if t.grasp_class() == Some(graspcue_log::msgs::GraspCandidate::CLASS_DESIRED)
+            && trial_peak > 0.0
+        {
             if let Some(last) = rows.last() {
                 final_ratios.push(last.1 / trial_peak);
             }
@@ -434,7 +447,10 @@ fn hg2_shape(trials: &[&TrialData]) -> Claim {
     let ok_outside = outside_max <= 1e-9 + 0.01 * peak;
     let ok_smooth = jump_max <= 0.05 * peak;
     let ok_final = final_ratio.is_some_and(|r| r <= 0.2);
-    let holds = [ok_outside, ok_smooth, ok_final].iter().filter(|b| **b).count();
+    let holds = [ok_outside, ok_smooth, ok_final]
+        .iter()
+        .filter(|b| **b)
+        .count();
     Claim {
         source: "seed 000",
         claim,
@@ -457,7 +473,9 @@ fn hg2_shape(trials: &[&TrialData]) -> Claim {
 /// P8's chosen grasps: how their score and their distance from the start hand pose rank in
 /// the pool.
 fn rerank_claim(trials: &[&TrialData]) -> Claim {
-    let claim = "Re-ranking (eq. (13)) selects grasps that are both close to the gripper and well scored.".to_string();
+    let claim =
+        "Re-ranking (eq. (13)) selects grasps that are both close to the gripper and well scored."
+            .to_string();
     let mut r_pct = Vec::new();
     let mut d_pct = Vec::new();
     for t in trials.iter().filter(|t| t.policy == "P8") {

@@ -57,14 +57,18 @@ macro_rules! draw_both {
         };
         {
             let $root = &BitMapBackend::new(&png, $size).into_drawing_area();
-            $root.fill(&WHITE).map_err(|e| fig_err(&png, e.to_string()))?;
+            $root
+                .fill(&WHITE)
+                .map_err(|e| fig_err(&png, e.to_string()))?;
             let r: DrawResult = $body;
             r.map_err(|e| fig_err(&png, e.to_string()))?;
             $root.present().map_err(|e| fig_err(&png, e.to_string()))?;
         }
         {
             let $root = &SVGBackend::new(&svg, $size).into_drawing_area();
-            $root.fill(&WHITE).map_err(|e| fig_err(&svg, e.to_string()))?;
+            $root
+                .fill(&WHITE)
+                .map_err(|e| fig_err(&svg, e.to_string()))?;
             let r: DrawResult = $body;
             r.map_err(|e| fig_err(&svg, e.to_string()))?;
             $root.present().map_err(|e| fig_err(&svg, e.to_string()))?;
@@ -155,7 +159,7 @@ where
         let labels: Vec<String> = rows.iter().map(|r| r.policy.clone()).collect();
         chart
             .configure_mesh()
-        .light_line_style(TRANSPARENT)
+            .light_line_style(TRANSPARENT)
             .disable_x_mesh()
             .x_labels(n.max(1))
             .x_label_formatter(&|x| {
@@ -199,11 +203,18 @@ where
         chart
             .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
             .label("mean time to grasp")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], RGBColor(127, 127, 127).mix(0.55).filled()));
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x, y - 5), (x + 14, y + 5)],
+                    RGBColor(127, 127, 127).mix(0.55).filled(),
+                )
+            });
         chart
             .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
             .label("± 1 standard deviation; label: grasped/trials")
-            .legend(|(x, y)| PathElement::new(vec![(x + 7, y - 6), (x + 7, y + 6)], BLACK.stroke_width(2)));
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x + 7, y - 6), (x + 7, y + 6)], BLACK.stroke_width(2))
+            });
         chart
             .configure_series_labels()
             .label_font(font(13))
@@ -248,7 +259,8 @@ where
         .collect();
     let t_max = rows.last().map_or(1.0, |r| r.0).max(1e-3);
     let (lo, hi) = rows.iter().fold((0.0f64, 0.0f64), |(lo, hi), r| {
-        r.1.iter().fold((lo, hi), |(lo, hi), v| (lo.min(*v), hi.max(*v)))
+        r.1.iter()
+            .fold((lo, hi), |(lo, hi), v| (lo.min(*v), hi.max(*v)))
     });
     let (lo, hi) = range_with_margin(lo.min(-0.1), hi.max(0.1), 0.08);
     let mut chart = ChartBuilder::on(root)
@@ -320,12 +332,18 @@ where
 }
 
 /// A trial's informative joint torques during the reach.
-pub fn informative_torques(dir: &Path, stem: &str, trial: &TrialData) -> Result<Figure, AnalyzeError> {
+pub fn informative_torques(
+    dir: &Path,
+    stem: &str,
+    trial: &TrialData,
+) -> Result<Figure, AnalyzeError> {
     let title = format!(
         "Informative joint torques, {} {} seed {} (cf. seed 000 Fig. 7a/7c)",
         trial.scenario, trial.policy, trial.seed
     );
-    draw_both!(dir, stem, &title, (1000, 520), |root| draw_torques(root, &title, trial))
+    draw_both!(dir, stem, &title, (1000, 520), |root| draw_torques(
+        root, &title, trial
+    ))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -341,7 +359,10 @@ where
 {
     let mut pts: Vec<(f64, f64, f64)> = trials
         .iter()
-        .flat_map(|t| t.reach_ticks().map(|(_, c)| (c.d_e_m, c.f, c.force_norm_n())))
+        .flat_map(|t| {
+            t.reach_ticks()
+                .map(|(_, c)| (c.d_e_m, c.f, c.force_norm_n()))
+        })
         .filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite())
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -440,7 +461,11 @@ where
         xs.push(c.position_m[0]);
         ys.push(c.position_m[1]);
     }
-    for s in first.scene_top.iter().filter(|s| s.kind != ShapeKind::Table) {
+    for s in first
+        .scene_top
+        .iter()
+        .filter(|s| s.kind != ShapeKind::Table)
+    {
         for tri in &s.triangles_xy_m {
             for p in tri {
                 xs.push(p[0]);
@@ -448,8 +473,12 @@ where
             }
         }
     }
-    let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
-    let (y0, y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(*v), a.1.max(*v)));
+    let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+        (a.0.min(*v), a.1.max(*v))
+    });
+    let (y0, y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+        (a.0.min(*v), a.1.max(*v))
+    });
     // Equal scales: the spans follow the plot area's aspect ratio.
     let (w, h) = root.dim_in_pixel();
     let (plot_w, plot_h) = (w as f64 - 55.0 - 24.0, h as f64 - 42.0 - 24.0 - 30.0);
@@ -482,7 +511,10 @@ where
             ShapeKind::Object => RGBColor(205, 170, 110),
         };
         chart.draw_series(s.triangles_xy_m.iter().map(|t| {
-            Polygon::new(t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(), color.mix(0.6).filled())
+            Polygon::new(
+                t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                color.mix(0.6).filled(),
+            )
         }))?;
     }
     for class in [
@@ -496,9 +528,11 @@ where
             continue;
         }
         chart
-            .draw_series(pts.iter().map(|p| {
-                TriangleMarker::new((p.position_m[0], p.position_m[1]), 5, c.filled())
-            }))?
+            .draw_series(
+                pts.iter().map(|p| {
+                    TriangleMarker::new((p.position_m[0], p.position_m[1]), 5, c.filled())
+                }),
+            )?
             .label(format!("candidate, {}", class_label(class)))
             .legend(move |(x, y)| TriangleMarker::new((x + 8, y), 5, c.filled()));
     }
@@ -518,7 +552,9 @@ where
             legend_done.push(t.policy.clone());
             series
                 .label(format!("hand path, {}", t.policy))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
         }
         if let Some(r) = t.ticks.iter().rfind(|r| r.t_secs <= end) {
             chart.draw_series(std::iter::once(Circle::new(
@@ -551,12 +587,18 @@ where
 /// Top view of the hand paths of a task's trials, with the scene and the pool by class.
 pub fn hand_paths(dir: &Path, task: &str, trials: &[&TrialData]) -> Result<Figure, AnalyzeError> {
     if trials.is_empty() {
-        return Err(AnalyzeError::Missing(format!("no trials of {task} to draw")));
+        return Err(AnalyzeError::Missing(format!(
+            "no trials of {task} to draw"
+        )));
     }
     let title = format!("Hand paths, top view, {task} (cf. seed 000 Fig. 5)");
-    draw_both!(dir, &format!("hand_paths_{task}"), &title, (1100, 760), |root| {
-        draw_paths(root, &title, trials)
-    })
+    draw_both!(
+        dir,
+        &format!("hand_paths_{task}"),
+        &title,
+        (1100, 760),
+        |root| { draw_paths(root, &title, trials) }
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -574,7 +616,12 @@ where
     let (left, right) = root.split_horizontally(root.dim_in_pixel().0 / 2);
     let mut pool: Vec<_> = trial.pool.iter().collect();
     pool.sort_by(|a, b| a.cost_h.total_cmp(&b.cost_h).then(a.index.cmp(&b.index)));
-    let h_max = pool.iter().map(|c| c.cost_h).filter(|h| h.is_finite()).fold(1e-6f64, f64::max) * 1.08;
+    let h_max = pool
+        .iter()
+        .map(|c| c.cost_h)
+        .filter(|h| h.is_finite())
+        .fold(1e-6f64, f64::max)
+        * 1.08;
     let n = pool.len().max(1);
     let mut chart = ChartBuilder::on(&left)
         .caption("post-grasp cost H per candidate (sorted)", font(16))
@@ -630,10 +677,22 @@ where
         .position(SeriesLabelPosition::UpperLeft)
         .draw()?;
 
-    let r_hi = pool.iter().map(|c| c.score_r).filter(|r| r.is_finite()).fold(f64::NEG_INFINITY, f64::max);
-    let r_lo = pool.iter().map(|c| c.score_r).filter(|r| r.is_finite()).fold(f64::INFINITY, f64::min);
+    let r_hi = pool
+        .iter()
+        .map(|c| c.score_r)
+        .filter(|r| r.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let r_lo = pool
+        .iter()
+        .map(|c| c.score_r)
+        .filter(|r| r.is_finite())
+        .fold(f64::INFINITY, f64::min);
     let (r_min, r_max) = range_with_margin(r_lo, r_hi, 0.15);
-    let h_lo = pool.iter().map(|c| c.cost_h).filter(|h| h.is_finite()).fold(f64::INFINITY, f64::min);
+    let h_lo = pool
+        .iter()
+        .map(|c| c.cost_h)
+        .filter(|h| h.is_finite())
+        .fold(f64::INFINITY, f64::min);
     let h_min = range_with_margin(h_lo, h_max, 0.05).0.max(0.0);
     let mut chart = ChartBuilder::on(&right)
         .caption("LoCoMo score R against H", font(16))
@@ -695,8 +754,15 @@ pub fn pool_costs(dir: &Path, trial: &TrialData) -> Result<Figure, AnalyzeError>
             trial.path.display()
         )));
     }
-    let title = format!("Teleop pool of {}: cost and score per candidate", trial.scenario);
-    draw_both!(dir, &format!("pool_{}", trial.scenario), &title, (1200, 540), |root| {
-        draw_pool(root, &title, trial)
-    })
+    let title = format!(
+        "Teleop pool of {}: cost and score per candidate",
+        trial.scenario
+    );
+    draw_both!(
+        dir,
+        &format!("pool_{}", trial.scenario),
+        &title,
+        (1200, 540),
+        |root| { draw_pool(root, &title, trial) }
+    )
 }

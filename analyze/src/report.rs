@@ -173,7 +173,9 @@ pub fn analyze_data(
                 )?);
                 shown.push(t);
             }
-            None => notes.push(format!("{task}: no P7 trial, so no informative-torque figure")),
+            None => notes.push(format!(
+                "{task}: no P7 trial, so no informative-torque figure"
+            )),
         }
         let of_task: Vec<&TrialData> = trials
             .iter()
@@ -182,7 +184,11 @@ pub fn analyze_data(
             .collect();
         figs.push(figures::hand_paths(&figures_dir, task, &of_task)?);
     }
-    let p7_all: Vec<&TrialData> = trials.iter().copied().filter(|t| t.policy == "P7").collect();
+    let p7_all: Vec<&TrialData> = trials
+        .iter()
+        .copied()
+        .filter(|t| t.policy == "P7")
+        .collect();
     if !p7_all.is_empty() {
         figs.push(figures::zone_function(&figures_dir, &p7_all)?);
     }
@@ -201,7 +207,11 @@ pub fn analyze_data(
     }
 
     // Per-tick CSVs.
-    let csv_trials: Vec<&TrialData> = if opts.ticks_csv { trials.clone() } else { shown.clone() };
+    let csv_trials: Vec<&TrialData> = if opts.ticks_csv {
+        trials.clone()
+    } else {
+        shown.clone()
+    };
     for t in &csv_trials {
         let stem = tables::trial_id(t).trim_end_matches(".mcap").to_string();
         let mut df = tables::ticks_frame(&[t])?;
@@ -212,7 +222,17 @@ pub fn analyze_data(
     table_files.sort();
 
     let claims = claims::evaluate(&groups, &trials);
-    let blocks = report_blocks(&trials, &grasp_logs, &groups, &claims, &figs, &table_files, out, &skipped, &notes);
+    let blocks = report_blocks(
+        &trials,
+        &grasp_logs,
+        &groups,
+        &claims,
+        &figs,
+        &table_files,
+        out,
+        &skipped,
+        &notes,
+    );
     let report_md = out.join("report.md");
     let report_html = out.join("report.html");
     std::fs::write(&report_md, render_markdown(&blocks))
@@ -251,7 +271,9 @@ fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
 
 fn rate(r: Option<f64>, ci: Option<(f64, f64)>) -> String {
     match (r, ci) {
-        (Some(r), Some((lo, hi))) => format!("{:.0} % [{:.0}, {:.0}]", 100.0 * r, 100.0 * lo, 100.0 * hi),
+        (Some(r), Some((lo, hi))) => {
+            format!("{:.0} % [{:.0}, {:.0}]", 100.0 * r, 100.0 * lo, 100.0 * hi)
+        }
         (Some(r), None) => format!("{:.0} %", 100.0 * r),
         _ => "–".into(),
     }
@@ -317,9 +339,18 @@ fn report_blocks(
     b.push(Block::Heading(2, "Per task and policy".into()));
     b.push(Block::Table(
         [
-            "task", "policy", "n", "grasped", "time to grasp (s), mean ± SD [95 % CI]",
-            "success", "collision", "desired grasp", "hand path (m)", "cue force (N)",
-            "|τ_inf| (N·m)", "cue·velocity",
+            "task",
+            "policy",
+            "n",
+            "grasped",
+            "time to grasp (s), mean ± SD [95 % CI]",
+            "success",
+            "collision",
+            "desired grasp",
+            "hand path (m)",
+            "cue force (N)",
+            "|τ_inf| (N·m)",
+            "cue·velocity",
         ]
         .map(String::from)
         .to_vec(),
@@ -405,22 +436,47 @@ fn report_blocks(
     }
     pool_rows.sort();
     b.push(Block::Table(
-        ["scenario", "pool", "desired", "undesired", "unclassified", "median H", "mean H desired", "mean H undesired"]
-            .map(String::from)
-            .to_vec(),
+        [
+            "scenario",
+            "pool",
+            "desired",
+            "undesired",
+            "unclassified",
+            "median H",
+            "mean H desired",
+            "mean H undesired",
+        ]
+        .map(String::from)
+        .to_vec(),
         pool_rows,
     ));
 
     b.push(Block::Heading(2, "Trials".into()));
     let mut sorted: Vec<&&TrialData> = trials.iter().collect();
     sorted.sort_by(|a, b| {
-        (a.scenario.as_str(), a.policy.as_str(), a.seed).cmp(&(b.scenario.as_str(), b.policy.as_str(), b.seed))
+        (a.scenario.as_str(), a.policy.as_str(), a.seed).cmp(&(
+            b.scenario.as_str(),
+            b.policy.as_str(),
+            b.seed,
+        ))
     });
     const MAX_ROWS: usize = 300;
     b.push(Block::Table(
-        ["task", "policy", "seed", "outcome", "time to grasp (s)", "grasp", "part", "class", "H", "collision", "hand path (m)"]
-            .map(String::from)
-            .to_vec(),
+        [
+            "task",
+            "policy",
+            "seed",
+            "outcome",
+            "time to grasp (s)",
+            "grasp",
+            "part",
+            "class",
+            "H",
+            "collision",
+            "hand path (m)",
+        ]
+        .map(String::from)
+        .to_vec(),
         sorted
             .iter()
             .take(MAX_ROWS)
@@ -434,16 +490,26 @@ fn report_blocks(
                     opt(g.map(|g| g.0), 3, ""),
                     g.map_or("–".into(), |g| g.1.to_string()),
                     t.grasp_part.clone().unwrap_or_else(|| "–".into()),
-                    t.grasp_class()
-                        .map_or("–".into(), |c| if c == 0 { "desired".into() } else { "undesired".into() }),
+                    t.grasp_class().map_or("–".into(), |c| {
+                        if c == 0 {
+                            "desired".into()
+                        } else {
+                            "undesired".into()
+                        }
+                    }),
                     opt(
                         g.and_then(|(_, i)| {
-                            t.pool.iter().find(|c| c.index == i).map(|c| c.cost_h).or(t.grasp_cost_h)
+                            t.pool
+                                .iter()
+                                .find(|c| c.index == i)
+                                .map(|c| c.cost_h)
+                                .or(t.grasp_cost_h)
                         }),
                         3,
                         "",
                     ),
-                    t.collision().map_or("–".into(), |c| format!("{:.2} s: {}", c.0, c.1)),
+                    t.collision()
+                        .map_or("–".into(), |c| format!("{:.2} s: {}", c.0, c.1)),
                     format!("{:.3}", t.hand_path_m()),
                 ]
             })
@@ -504,15 +570,27 @@ pub fn render_markdown(blocks: &[Block]) -> String {
                 let _ = writeln!(s, "{t}\n");
             }
             Block::Table(h, rows) => {
-                let _ = writeln!(s, "| {} |", h.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | "));
+                let _ = writeln!(
+                    s,
+                    "| {} |",
+                    h.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+                );
                 let _ = writeln!(s, "|{}", "---|".repeat(h.len()));
                 for r in rows {
-                    let _ = writeln!(s, "| {} |", r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | "));
+                    let _ = writeln!(
+                        s,
+                        "| {} |",
+                        r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+                    );
                 }
                 s.push('\n');
             }
             Block::Image(p, c) => {
-                let _ = writeln!(s, "![{c}]({p})\n\n*{c}* ([SVG]({}))\n", p.replace(".png", ".svg"));
+                let _ = writeln!(
+                    s,
+                    "![{c}]({p})\n\n*{c}* ([SVG]({}))\n",
+                    p.replace(".png", ".svg")
+                );
             }
             Block::Links(l) => {
                 for (t, p) in l {
@@ -526,7 +604,10 @@ pub fn render_markdown(blocks: &[Block]) -> String {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// Inline Markdown of our own text (`code`, **bold**) as HTML.

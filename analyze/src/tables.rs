@@ -93,16 +93,28 @@ pub fn ticks_frame(trials: &[&TrialData]) -> Result<DataFrame, AnalyzeError> {
         Column::new("phase".into(), phase),
     ];
     for (k, a) in ["x", "y", "z"].iter().enumerate() {
-        cols.push(Column::new(format!("tcp_{a}_m").into(), std::mem::take(&mut pos[k])));
+        cols.push(Column::new(
+            format!("tcp_{a}_m").into(),
+            std::mem::take(&mut pos[k]),
+        ));
     }
     for (k, a) in ["qx", "qy", "qz", "qw"].iter().enumerate() {
-        cols.push(Column::new(format!("tcp_{a}").into(), std::mem::take(&mut quat[k])));
+        cols.push(Column::new(
+            format!("tcp_{a}").into(),
+            std::mem::take(&mut quat[k]),
+        ));
     }
     for (k, a) in ["x", "y", "z"].iter().enumerate() {
-        cols.push(Column::new(format!("cue_f{a}_n").into(), std::mem::take(&mut force[k])));
+        cols.push(Column::new(
+            format!("cue_f{a}_n").into(),
+            std::mem::take(&mut force[k]),
+        ));
     }
     for (k, a) in ["x", "y", "z"].iter().enumerate() {
-        cols.push(Column::new(format!("cue_t{a}_nm").into(), std::mem::take(&mut torque[k])));
+        cols.push(Column::new(
+            format!("cue_t{a}_nm").into(),
+            std::mem::take(&mut torque[k]),
+        ));
     }
     cols.extend([
         Column::new("cue_force_n".into(), force_norm),
@@ -209,7 +221,9 @@ impl TrialColumns {
         let reach: Vec<f64> = t
             .ticks
             .iter()
-            .filter(|r| r.cue.is_some() && matches!(r.phase, Phase::Reach | Phase::Approach | Phase::Start))
+            .filter(|r| {
+                r.cue.is_some() && matches!(r.phase, Phase::Reach | Phase::Approach | Phase::Start)
+            })
             .map(|r| r.t_secs)
             .collect();
         let reach_secs = match (reach.first(), reach.last()) {
@@ -265,7 +279,9 @@ pub fn t_half_width(sd: f64, n: usize) -> Option<f64> {
     if n < 2 || !sd.is_finite() {
         return None;
     }
-    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).ok()?.inverse_cdf(0.975);
+    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
+        .ok()?
+        .inverse_cdf(0.975);
     Some(t * sd / (n as f64).sqrt())
 }
 
@@ -293,7 +309,10 @@ pub fn policies_frame(trials: &DataFrame) -> Result<DataFrame, AnalyzeError> {
         .group_by([col("task"), col("policy")])
         .agg([
             len().cast(DataType::UInt32).alias("n"),
-            col("time_to_grasp_secs").count().cast(DataType::UInt32).alias("n_grasped"),
+            col("time_to_grasp_secs")
+                .count()
+                .cast(DataType::UInt32)
+                .alias("n_grasped"),
             col("time_to_grasp_secs").mean().alias("time_mean_secs"),
             col("time_to_grasp_secs").std(1).alias("time_sd_secs"),
             f64c("success").sum().alias("successes"),
@@ -304,7 +323,9 @@ pub fn policies_frame(trials: &DataFrame) -> Result<DataFrame, AnalyzeError> {
             col("mean_abs_informative_torque_nm")
                 .mean()
                 .alias("informative_torque_mean_nm"),
-            col("cue_velocity_agreement").mean().alias("cue_velocity_agreement"),
+            col("cue_velocity_agreement")
+                .mean()
+                .alias("cue_velocity_agreement"),
         ])
         .sort(["task", "policy"], SortMultipleOptions::default())
         .collect()
@@ -461,13 +482,21 @@ pub fn group_rows(df: &DataFrame) -> Result<Vec<GroupRow>, AnalyzeError> {
         f("time_ci95_lo_secs")?,
         f("time_ci95_hi_secs")?,
     );
-    let (sr, slo, shi) = (f("success_rate")?, f("success_ci95_lo")?, f("success_ci95_hi")?);
+    let (sr, slo, shi) = (
+        f("success_rate")?,
+        f("success_ci95_lo")?,
+        f("success_ci95_hi")?,
+    );
     let (cr, clo, chi) = (
         f("collision_rate")?,
         f("collision_ci95_lo")?,
         f("collision_ci95_hi")?,
     );
-    let (dr, dlo, dhi) = (f("desired_rate")?, f("desired_ci95_lo")?, f("desired_ci95_hi")?);
+    let (dr, dlo, dhi) = (
+        f("desired_rate")?,
+        f("desired_ci95_lo")?,
+        f("desired_ci95_hi")?,
+    );
     let (hp, cf, it, ag) = (
         f("hand_path_mean_m")?,
         f("cue_force_mean_n")?,

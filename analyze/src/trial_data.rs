@@ -188,13 +188,18 @@ impl TrialData {
 
     /// Analyse an already-read log.
     pub fn from_contents(path: &Path, log: &LogContents) -> Result<TrialData, AnalyzeError> {
-        let run = log
-            .metadata_named("graspcue")
-            .ok_or_else(|| AnalyzeError::Missing(format!("{}: no graspcue run metadata (a log from another recorder?)", path.display())))?;
+        let run = log.metadata_named("graspcue").ok_or_else(|| {
+            AnalyzeError::Missing(format!(
+                "{}: no graspcue run metadata (a log from another recorder?)",
+                path.display()
+            ))
+        })?;
         let text = log
             .metadata_named("scenario")
             .and_then(|m| m.entries.get("text").cloned())
-            .ok_or_else(|| AnalyzeError::Missing(format!("{}: no scenario metadata", path.display())))?;
+            .ok_or_else(|| {
+                AnalyzeError::Missing(format!("{}: no scenario metadata", path.display()))
+            })?;
         let scenario_file = log
             .metadata_named("scenario")
             .and_then(|m| m.entries.get("name").cloned())
@@ -261,15 +266,18 @@ impl TrialData {
         // The grasped part: a pool candidate, or (index = pool size) the intuitive grasp.
         let grasp_part = grasp_time.and_then(|(_, v)| {
             let i = v as usize;
-            pool.iter().find(|c| c.index == i).map(|c| c.part.clone()).or_else(|| {
-                let g = scenario.grasps.get(scenario.trial.intuitive_grasp?)?;
-                let object = scenario.file.objects.get(g.object)?;
-                Some(part_label(
-                    &parts,
-                    &object.name,
-                    Point3::from(g.com_from_grasp.translation.vector),
-                ))
-            })
+            pool.iter()
+                .find(|c| c.index == i)
+                .map(|c| c.part.clone())
+                .or_else(|| {
+                    let g = scenario.grasps.get(scenario.trial.intuitive_grasp?)?;
+                    let object = scenario.file.objects.get(g.object)?;
+                    Some(part_label(
+                        &parts,
+                        &object.name,
+                        Point3::from(g.com_from_grasp.translation.vector),
+                    ))
+                })
         });
 
         // Costs: per-tick H of HG-1 (grasp_index -1 before the grasp), the grasp as made.
@@ -338,7 +346,11 @@ impl TrialData {
                 phase: row_phase,
                 tcp_position_m: tcp.translation.vector.into(),
                 tcp_quat_xyzw: [q.i, q.j, q.k, q.w],
-                cost_h: if cue.is_some() && !reach_costs.is_empty() { h_now } else { None },
+                cost_h: if cue.is_some() && !reach_costs.is_empty() {
+                    h_now
+                } else {
+                    None
+                },
                 cue,
             });
         }
@@ -473,8 +485,16 @@ fn tick_cue(c: &Cue) -> TickCue {
         zone: c.zone,
         f: c.f,
         alpha: c.alpha,
-        d_e_m: if c.d_e_m < 0.0 { f64::INFINITY } else { c.d_e_m },
-        d_u_m: if c.d_u_m < 0.0 { f64::INFINITY } else { c.d_u_m },
+        d_e_m: if c.d_e_m < 0.0 {
+            f64::INFINITY
+        } else {
+            c.d_e_m
+        },
+        d_u_m: if c.d_u_m < 0.0 {
+            f64::INFINITY
+        } else {
+            c.d_u_m
+        },
         target_grasp: c.target_grasp,
     }
 }
@@ -544,11 +564,7 @@ fn part_distance(p: &PartSection, x: &Point3<f64>) -> f64 {
     }
 }
 
-fn nearest_part(
-    parts: &Parts,
-    object: &str,
-    x: Point3<f64>,
-) -> Option<usize> {
+fn nearest_part(parts: &Parts, object: &str, x: Point3<f64>) -> Option<usize> {
     parts
         .iter()
         .filter(|(o, ..)| o == object)
@@ -616,7 +632,9 @@ fn top_shape(m: &Marker) -> Option<TopShape> {
                 .iter()
                 .flat_map(|sx| {
                     [-1.0, 1.0].iter().flat_map(move |sy| {
-                        [-1.0, 1.0].iter().map(move |sz| Point3::new(sx * a, sy * b, sz * c))
+                        [-1.0, 1.0]
+                            .iter()
+                            .map(move |sz| Point3::new(sx * a, sy * b, sz * c))
                     })
                 })
                 .map(xy)

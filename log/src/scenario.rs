@@ -677,11 +677,7 @@ fn parse_message(text: &str, e: &toml::de::Error) -> String {
     let line = before.matches('\n').count() + 1;
     let column = before.chars().rev().take_while(|c| *c != '\n').count() + 1;
     let this_line = text[start..].lines().next().unwrap_or("");
-    let line_text = format!(
-        "{}{}",
-        before.rsplit('\n').next().unwrap_or(""),
-        this_line
-    );
+    let line_text = format!("{}{}", before.rsplit('\n').next().unwrap_or(""), this_line);
     // The table the line is in: the nearest header above it.
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
     let table = text[..line_start]
@@ -697,9 +693,13 @@ fn parse_message(text: &str, e: &toml::de::Error) -> String {
     let field = match (table, key) {
         (Some(t), Some(k)) => Some(format!("{t}.{k}")),
         (None, Some(k)) => Some(k),
-        (Some(_), None) if line_text.trim().starts_with('[') => {
-            Some(line_text.trim().trim_matches(|c| c == '[' || c == ']').trim().to_string())
-        }
+        (Some(_), None) if line_text.trim().starts_with('[') => Some(
+            line_text
+                .trim()
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string(),
+        ),
         (t, None) => t,
     };
     match field {

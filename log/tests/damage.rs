@@ -127,8 +127,7 @@ fn check(reference: &Reference, c: &LogContents, intact: impl Fn(usize) -> bool,
         .items
         .iter()
         .any(|d| matches!(d.kind, DamageKind::SummaryCrcMismatch { .. }))
-        && c
-            .damage
+        && c.damage
             .items
             .iter()
             .any(|d| matches!(d.kind, DamageKind::UnknownChannel { .. }));

@@ -45,9 +45,14 @@ fn references() -> &'static Vec<(Vec<u8>, HashSet<Key>, usize)> {
                 .unwrap();
                 let r = &mut common::rng(3);
                 for i in 0..60u64 {
-                    w.write(&topics::CUE, i * 1_000_000, &common::cue(r)).unwrap();
-                    w.write(&topics::MASTER_JOINT_STATES, i * 1_000_000, &common::joint_state(r, 7))
+                    w.write(&topics::CUE, i * 1_000_000, &common::cue(r))
                         .unwrap();
+                    w.write(
+                        &topics::MASTER_JOINT_STATES,
+                        i * 1_000_000,
+                        &common::joint_state(r, 7),
+                    )
+                    .unwrap();
                 }
                 w.finish().unwrap();
                 let bytes = std::fs::read(&path).unwrap();
@@ -93,4 +98,3 @@ proptest! {
         }
     }
 }
-

@@ -21,7 +21,9 @@ use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{distance_or_none, zone_code};
 use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
-use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, PolicyId};
+use graspcue_model::teleop::cue::{
+    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, PolicyId,
+};
 use graspcue_model::teleop::MasterKind;
 use std::collections::BTreeMap;
 use std::str::FromStr;
@@ -62,8 +64,16 @@ pub(crate) fn check_cues(
         .and_then(|m| m.entries.get("command"))
         .is_some_and(|c| c == "cues");
     let panda_master = !offline && matches!(scenario.trial.master, MasterKind::Panda { .. });
-    let states = if panda_master { master_states } else { slave_states };
-    let arm = if panda_master { "/master/joint_states" } else { "/slave/joint_states" };
+    let states = if panda_master {
+        master_states
+    } else {
+        slave_states
+    };
+    let arm = if panda_master {
+        "/master/joint_states"
+    } else {
+        "/slave/joint_states"
+    };
     let online: BTreeMap<u64, Cost> = log
         .typed(&topics::COST)
         .into_iter()
@@ -82,10 +92,15 @@ pub(crate) fn check_cues(
     let mut memory = CueMemory::default();
     for (t, m) in log.typed(&topics::CUE) {
         let Ok(m) = m else { continue };
-        let Some(js) = states.get(&t).filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7)
+        let Some(js) = states
+            .get(&t)
+            .filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7)
         else {
             discrete.compare(f64::INFINITY, || {
-                format!("/cue at {}: no {arm} at the same log time to recompute it from", secs(t))
+                format!(
+                    "/cue at {}: no {arm} at the same log time to recompute it from",
+                    secs(t)
+                )
             });
             continue;
         };
@@ -108,7 +123,12 @@ pub(crate) fn check_cues(
             },
         );
         let mismatch = |field: String, logged: f64, recomputed: f64| {
-            move || format!("/cue at {}: {field} logged {logged} recomputed {recomputed}", secs(t))
+            move || {
+                format!(
+                    "/cue at {}: {field} logged {logged} recomputed {recomputed}",
+                    secs(t)
+                )
+            }
         };
         for k in 0..6 {
             raw.compare(
@@ -136,20 +156,34 @@ pub(crate) fn check_cues(
             ("d_e_m", m.d_e_m, distance_or_none(cue.d_e_m)),
             ("d_u_m", m.d_u_m, distance_or_none(cue.d_u_m)),
         ] {
-            scalars.compare(rel(logged, recomputed), mismatch(name.into(), logged, recomputed));
+            scalars.compare(
+                rel(logged, recomputed),
+                mismatch(name.into(), logged, recomputed),
+            );
         }
         let zone = zone_code(cue.zone);
         discrete.compare(if zone == m.zone { 0.0 } else { 1.0 }, || {
-            format!("/cue at {}: zone logged {} recomputed {zone}", secs(t), m.zone)
-        });
-        let target = cue.target.map_or(-1, |i| i as i64);
-        discrete.compare(if target == m.target_grasp as i64 { 0.0 } else { 1.0 }, || {
             format!(
-                "/cue at {}: target_grasp logged {} recomputed {target}",
+                "/cue at {}: zone logged {} recomputed {zone}",
                 secs(t),
-                m.target_grasp
+                m.zone
             )
         });
+        let target = cue.target.map_or(-1, |i| i as i64);
+        discrete.compare(
+            if target == m.target_grasp as i64 {
+                0.0
+            } else {
+                1.0
+            },
+            || {
+                format!(
+                    "/cue at {}: target_grasp logged {} recomputed {target}",
+                    secs(t),
+                    m.target_grasp
+                )
+            },
+        );
         if let Some((h, g_object, g_base)) = &cue.cost {
             match online.get(&t) {
                 None => cost.compare(f64::INFINITY, || {
@@ -157,7 +191,11 @@ pub(crate) fn check_cues(
                 }),
                 Some(c) => {
                     cost.compare(rel(c.cost_h, *h), || {
-                        format!("/cost at {}: cost_h logged {} recomputed {h}", secs(t), c.cost_h)
+                        format!(
+                            "/cost at {}: cost_h logged {} recomputed {h}",
+                            secs(t),
+                            c.cost_h
+                        )
                     });
                     for k in 0..6 {
                         cost.compare(rel(c.gradient_object[k], g_object[k]), || {

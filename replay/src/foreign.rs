@@ -18,9 +18,9 @@
 //! recompute (`graspcue cues --scenario FILE` computes a policy's cues on such a log).
 
 use crate::verify::{Check, VerifyReport};
+use graspcue_log::grasp_report::robot_transforms;
 use graspcue_log::mcap_read::LogContents;
 use graspcue_log::msgs::{JointState, RosMessage, TFMessage};
-use graspcue_log::grasp_report::robot_transforms;
 use graspcue_model::panda::{JointVector, Model, NQ};
 use nalgebra::{Quaternion, UnitQuaternion};
 use std::collections::BTreeMap;
@@ -117,7 +117,9 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
     let mut states: BTreeMap<u64, JointState> = BTreeMap::new();
     let mut state_topics = Vec::new();
     for c in log.channels.values() {
-        let Some(s) = log.schemas.get(&c.schema_id) else { continue };
+        let Some(s) = log.schemas.get(&c.schema_id) else {
+            continue;
+        };
         if s.name != JointState::TYPE_NAME {
             continue;
         }
@@ -138,7 +140,9 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
 
     let mut limits = Check::new("joint_limits", 0.0);
     for (t, js) in &states {
-        let Some((q, qd)) = arm_joints(js) else { continue };
+        let Some((q, qd)) = arm_joints(js) else {
+            continue;
+        };
         for j in 0..NQ {
             let over = (model.q_min_rad[j] - 1e-3 - q[j]).max(q[j] - model.q_max_rad[j] - 1e-3);
             limits.compare(over.max(0.0), || {
@@ -174,12 +178,20 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
         .map(|c| c.id)
         .collect();
     let mut unmatched_frames: BTreeMap<String, usize> = BTreeMap::new();
-    for m in log.messages.iter().filter(|m| tf_channels.contains(&m.channel_id)) {
-        let Ok(msg) = TFMessage::decode(&m.data) else { continue };
+    for m in log
+        .messages
+        .iter()
+        .filter(|m| tf_channels.contains(&m.channel_id))
+    {
+        let Ok(msg) = TFMessage::decode(&m.data) else {
+            continue;
+        };
         let Some((_, js)) = states.range(..=m.log_time).next_back() else {
             continue;
         };
-        let Some((q, _)) = arm_joints(js) else { continue };
+        let Some((q, _)) = arm_joints(js) else {
+            continue;
+        };
         let want = robot_transforms(&model, &q, finger_opening(js, &model), m.log_time);
         for t in &msg.transforms {
             let Some(w) = want.transforms.iter().find(|w| {
@@ -222,7 +234,11 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
     let mut order = Check::new("time_order", 0.0);
     let mut rates = Vec::new();
     for c in log.channels.values() {
-        let schema = log.schemas.get(&c.schema_id).map(|s| s.name.as_str()).unwrap_or("");
+        let schema = log
+            .schemas
+            .get(&c.schema_id)
+            .map(|s| s.name.as_str())
+            .unwrap_or("");
         let times: Vec<u64> = log
             .messages
             .iter()
@@ -233,14 +249,21 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
         for m in log.messages.iter().filter(|m| m.channel_id == c.id) {
             if let Some(stamp) = header_stamp_nanos(schema, &m.data) {
                 if let Some(l) = last {
-                    order.compare(if stamp < l { (l - stamp) as f64 * 1e-9 } else { 0.0 }, || {
-                        format!(
-                            "{} at {}: header stamp goes back {} ns",
-                            c.topic,
-                            graspcue_log::dump::format_time(m.log_time),
-                            l - stamp
-                        )
-                    });
+                    order.compare(
+                        if stamp < l {
+                            (l - stamp) as f64 * 1e-9
+                        } else {
+                            0.0
+                        },
+                        || {
+                            format!(
+                                "{} at {}: header stamp goes back {} ns",
+                                c.topic,
+                                graspcue_log::dump::format_time(m.log_time),
+                                l - stamp
+                            )
+                        },
+                    );
                 }
                 last = Some(stamp);
             }
@@ -252,7 +275,11 @@ pub(crate) fn verify_foreign(path: &Path, log: &LogContents, damage: String) -> 
                 "{}: {} messages, {:.1} Hz, largest gap {:.3} s",
                 c.topic,
                 times.len(),
-                if span > 0.0 { (times.len() - 1) as f64 / span } else { 0.0 },
+                if span > 0.0 {
+                    (times.len() - 1) as f64 / span
+                } else {
+                    0.0
+                },
                 gap
             ));
         }

@@ -1431,8 +1431,20 @@ fn log_cue_series(
     )?;
     // A distance of -1 means "no candidate of the class": a gap (NaN) in the plot.
     let distance = |d: f64| if d < 0.0 { f64::NAN } else { d };
-    log_scalars(em, "plots/d_e_m", "d_e (m)", &times, series(&|c| distance(c.d_e_m)))?;
-    log_scalars(em, "plots/d_u_m", "d_u (m)", &times, series(&|c| distance(c.d_u_m)))?;
+    log_scalars(
+        em,
+        "plots/d_e_m",
+        "d_e (m)",
+        &times,
+        series(&|c| distance(c.d_e_m)),
+    )?;
+    log_scalars(
+        em,
+        "plots/d_u_m",
+        "d_u (m)",
+        &times,
+        series(&|c| distance(c.d_u_m)),
+    )?;
     for j in 0..NQ {
         log_scalars(
             em,

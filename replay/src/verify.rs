@@ -522,20 +522,38 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         let i = m.grasp_index as usize;
         let Some(e) = evaluations.get(&i) else {
             offline.compare(f64::INFINITY, || {
-                format!("/cost at {}: candidate {i} is not an evaluated pool candidate", graspcue_log::dump::format_time(t))
+                format!(
+                    "/cost at {}: candidate {i} is not an evaluated pool candidate",
+                    graspcue_log::dump::format_time(t)
+                )
             });
             continue;
         };
-        let r = |a: f64, b: f64| if a == b { 0.0 } else { (a - b).abs() / b.abs().max(1.0) };
+        let r = |a: f64, b: f64| {
+            if a == b {
+                0.0
+            } else {
+                (a - b).abs() / b.abs().max(1.0)
+            }
+        };
         offline.compare(r(m.cost_h, e.cost_h), || {
-            format!("/cost candidate {i}: cost_h logged {} recomputed {}", m.cost_h, e.cost_h)
+            format!(
+                "/cost candidate {i}: cost_h logged {} recomputed {}",
+                m.cost_h, e.cost_h
+            )
         });
         for k in 0..6 {
             offline.compare(r(m.gradient_object[k], e.gradient_object[k]), || {
-                format!("/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}", m.gradient_object[k], e.gradient_object[k])
+                format!(
+                    "/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}",
+                    m.gradient_object[k], e.gradient_object[k]
+                )
             });
             offline.compare(r(m.gradient_base[k], e.gradient_base[k]), || {
-                format!("/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}", m.gradient_base[k], e.gradient_base[k])
+                format!(
+                    "/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}",
+                    m.gradient_base[k], e.gradient_base[k]
+                )
             });
         }
     }
@@ -545,7 +563,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
 
     // A trial log: every tick's cue, recomputed.
     let run = log.metadata_named("graspcue");
-    let command = run.and_then(|m| m.entries.get("command")).map(String::as_str);
+    let command = run
+        .and_then(|m| m.entries.get("command"))
+        .map(String::as_str);
     if matches!(command, Some("record" | "cues")) {
         let policy = run
             .and_then(|m| m.entries.get("policy"))
