@@ -183,3 +183,43 @@ impl RobotState {
         s
     }
 }
+
+/// The Panda arm in a `sensor_msgs/JointState` of any recorder: the seven arm joints matched by
+/// name (`panda_joint1..7`, in any order, other joints alongside), as franka_ros2 and graspcue
+/// publish them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PandaArmState {
+    /// Positions, rad (as published: possibly non-finite).
+    pub q: graspcue_model::panda::JointVector,
+    /// Velocities, rad/s, when the message has one per name (the ROS convention).
+    pub qd: Option<graspcue_model::panda::JointVector>,
+    /// Efforts, N m, when the message has one per name.
+    pub effort: Option<graspcue_model::panda::JointVector>,
+    /// Finger opening, m: the sum of `panda_finger_joint1/2`, twice the one present, else none.
+    pub finger_opening_m: Option<f64>,
+}
+
+/// The arm of `js`; `None` without all seven arm joints and their positions.
+pub fn panda_arm(js: &crate::msgs::JointState) -> Option<PandaArmState> {
+    use graspcue_model::panda::{JointVector, NQ};
+    let index = |name: &str| js.name.iter().position(|n| n == name);
+    let mut idx = [0usize; NQ];
+    for (j, slot) in idx.iter_mut().enumerate() {
+        *slot = index(&format!("panda_joint{}", j + 1))?;
+        js.position.get(*slot)?;
+    }
+    let per_joint =
+        |v: &[f64]| (v.len() == js.name.len()).then(|| JointVector::from_fn(|j, _| v[idx[j]]));
+    let finger = |n: &str| index(n).and_then(|k| js.position.get(k).copied());
+    let finger_opening_m = match (finger("panda_finger_joint1"), finger("panda_finger_joint2")) {
+        (Some(a), Some(b)) => Some(a + b),
+        (Some(a), None) | (None, Some(a)) => Some(2.0 * a),
+        (None, None) => None,
+    };
+    Some(PandaArmState {
+        q: JointVector::from_fn(|j, _| js.position[idx[j]]),
+        qd: per_joint(&js.velocity),
+        effort: per_joint(&js.effort),
+        finger_opening_m,
+    })
+}

@@ -30,10 +30,11 @@ use crate::RecordError;
 use graspcue_log::mcap_read::LogContents;
 use graspcue_log::mcap_write::WriterOptions;
 use graspcue_log::msgs::{JointState, RosMessage};
+use graspcue_log::robot_state::panda_arm;
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics::{Durability, Topic, SLAVE_JOINT_STATES};
 use graspcue_log::trial_log::{MasterLayout, TrialLog};
-use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model, NQ};
+use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
 use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, PolicyId};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -102,38 +103,20 @@ fn sample_of(
     t_nanos: u64,
     default_opening_m: f64,
 ) -> Result<Sample, &'static str> {
-    let index = |name: &str| js.name.iter().position(|n| n == name);
-    let mut q = JointVector::zeros();
-    let mut idx = [0usize; NQ];
-    for (j, slot) in idx.iter_mut().enumerate() {
-        let k = index(&format!("panda_joint{}", j + 1)).ok_or("missing arm joints")?;
-        q[j] = *js.position.get(k).ok_or("missing arm joints")?;
-        *slot = k;
-    }
-    if q.iter().any(|x| !x.is_finite()) {
+    let arm = panda_arm(js).ok_or("missing arm joints")?;
+    if arm.q.iter().any(|x| !x.is_finite()) {
         return Err("non-finite position");
     }
-    // ROS: velocity and effort are empty or have one entry per name.
-    let per_joint = |v: &[f64]| {
-        (v.len() == js.name.len())
-            .then(|| JointVector::from_fn(|j, _| v[idx[j]]))
-            .filter(|x| x.iter().all(|x| x.is_finite()))
-    };
-    let finger = |n: &str| {
-        index(n)
-            .and_then(|k| js.position.get(k).copied())
-            .filter(|x| x.is_finite())
-    };
-    let opening_m = match (finger("panda_finger_joint1"), finger("panda_finger_joint2")) {
-        (Some(a), Some(b)) => a + b,
-        (Some(a), None) | (None, Some(a)) => 2.0 * a,
-        (None, None) => default_opening_m,
-    };
+    let finite = |v: Option<JointVector>| v.filter(|x| x.iter().all(|x| x.is_finite()));
+    let opening_m = arm
+        .finger_opening_m
+        .filter(|x| x.is_finite())
+        .unwrap_or(default_opening_m);
     Ok(Sample {
         t_nanos,
-        q,
-        qd: per_joint(&js.velocity),
-        tau: per_joint(&js.effort).unwrap_or_else(JointVector::zeros),
+        q: arm.q,
+        qd: finite(arm.qd),
+        tau: finite(arm.effort).unwrap_or_else(JointVector::zeros),
         opening_m,
     })
 }

@@ -21,41 +21,22 @@ use crate::verify::{Check, VerifyReport};
 use graspcue_log::grasp_report::robot_transforms;
 use graspcue_log::mcap_read::LogContents;
 use graspcue_log::msgs::{JointState, RosMessage, TFMessage};
+use graspcue_log::robot_state::panda_arm;
 use graspcue_model::panda::{JointVector, Model, NQ};
 use nalgebra::{Quaternion, UnitQuaternion};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The arm joints of a joint-state message, by name: positions, and velocities when every arm
-/// joint has one. `None` without all seven.
-pub fn arm_joints(js: &JointState) -> Option<(JointVector, Option<JointVector>)> {
-    let mut q = JointVector::zeros();
-    let mut qd = JointVector::zeros();
-    let mut have_qd = js.velocity.len() == js.name.len();
-    for j in 0..NQ {
-        let name = format!("panda_joint{}", j + 1);
-        let k = js.name.iter().position(|n| *n == name)?;
-        q[j] = *js.position.get(k)?;
-        match js.velocity.get(k) {
-            Some(v) if have_qd => qd[j] = *v,
-            _ => have_qd = false,
-        }
-    }
-    Some((q, have_qd.then_some(qd)))
+/// The arm joints of a joint-state message, by name: positions, and velocities when every
+/// name has one (`graspcue_log::robot_state::panda_arm`). `None` without all seven.
+fn arm_joints(js: &JointState) -> Option<(JointVector, Option<JointVector>)> {
+    panda_arm(js).map(|a| (a.q, a.qd))
 }
 
 fn finger_opening(js: &JointState, model: &Model) -> f64 {
-    let f = |n: &str| {
-        js.name
-            .iter()
-            .position(|x| x == n)
-            .and_then(|k| js.position.get(k).copied())
-    };
-    match (f("panda_finger_joint1"), f("panda_finger_joint2")) {
-        (Some(a), Some(b)) => a + b,
-        (Some(a), None) => 2.0 * a,
-        _ => model.finger_opening_m,
-    }
+    panda_arm(js)
+        .and_then(|a| a.finger_opening_m)
+        .unwrap_or(model.finger_opening_m)
 }
 
 /// The header stamp (ns) of a message whose first field is a `std_msgs/Header`: in CDR the
