@@ -6,105 +6,19 @@
 //! fails, with that instruction, when they are missing.
 
 mod common;
+#[path = "../../tests/common/flat.rs"]
+mod flat;
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
 
-use graspcue_log::fields::{field_list, FieldValue};
+use flat::{first_difference, flatten, hex, ours};
 use graspcue_log::mcap_write::{
     Compression, LogWriter, RunMetadata, WriterOptions, QOS_METADATA_KEY,
 };
 use graspcue_log::msgs::Decoded;
 use graspcue_log::topics::{self, Durability};
 use serde_json::Value;
-
-#[derive(Debug, Clone, PartialEq)]
-enum Flat {
-    Bool(bool),
-    Int(i128),
-    F64(u64),
-    Str(String),
-    Bytes(Vec<u8>),
-}
-
-fn hex(s: &str) -> Vec<u8> {
-    (0..s.len() / 2)
-        .map(|i| u8::from_str_radix(&s[2 * i..2 * i + 2], 16).expect("hex"))
-        .collect()
-}
-
-fn flatten(v: &Value, path: &mut String, out: &mut BTreeMap<String, Flat>) {
-    match v {
-        Value::Object(m) if m.contains_key("$bytes") => {
-            out.insert(
-                path.clone(),
-                Flat::Bytes(hex(m["$bytes"].as_str().unwrap())),
-            );
-        }
-        Value::Object(m) if m.contains_key("$f64") => {
-            let b = hex(m["$f64"].as_str().unwrap());
-            let bits = u64::from_le_bytes(b.try_into().unwrap());
-            out.insert(path.clone(), Flat::F64(bits));
-        }
-        Value::Object(m) => {
-            for (k, x) in m {
-                let base = path.len();
-                if !path.is_empty() {
-                    path.push('.');
-                }
-                path.push_str(k);
-                flatten(x, path, out);
-                path.truncate(base);
-            }
-        }
-        Value::Array(a) => {
-            let base = path.len();
-            path.push_str(".len");
-            out.insert(path.clone(), Flat::Int(a.len() as i128));
-            path.truncate(base);
-            for (i, x) in a.iter().enumerate() {
-                path.push_str(&format!("[{i}]"));
-                flatten(x, path, out);
-                path.truncate(base);
-            }
-        }
-        Value::Bool(b) => {
-            out.insert(path.clone(), Flat::Bool(*b));
-        }
-        Value::Number(n) => {
-            let i = n
-                .as_i64()
-                .map(i128::from)
-                .or_else(|| n.as_u64().map(i128::from))
-                .expect("integer");
-            out.insert(path.clone(), Flat::Int(i));
-        }
-        Value::String(s) => {
-            out.insert(path.clone(), Flat::Str(s.clone()));
-        }
-        Value::Null => panic!("null at {path}"),
-    }
-}
-
-fn ours(d: &Decoded) -> BTreeMap<String, Flat> {
-    field_list(d)
-        .into_iter()
-        .map(|(p, v)| {
-            let f = match v {
-                FieldValue::Bool(b) => Flat::Bool(b),
-                FieldValue::Int(i) => Flat::Int(i128::from(i)),
-                FieldValue::UInt(u) => Flat::Int(i128::from(u)),
-                FieldValue::F32(x) => Flat::F64(f64::from(x).to_bits()),
-                FieldValue::F64(x) => Flat::F64(x.to_bits()),
-                FieldValue::Str(s) => Flat::Str(s.to_owned()),
-                FieldValue::Bytes(b) => Flat::Bytes(b.to_vec()),
-                FieldValue::Len(n) => Flat::Int(n as i128),
-            };
-            (p, f)
-        })
-        .collect()
-}
 
 fn python() -> String {
     std::env::var("GRASPCUE_PYTHON").unwrap_or_else(|_| "python3".to_owned())
@@ -260,23 +174,14 @@ fn check(compression: Compression) {
         assert_eq!(m["topic"], w.topic.as_str());
         assert_eq!(m["schema"], w.msg.type_name());
         assert_eq!(m["log_time"].as_u64(), Some(w.log_time));
-        let mut theirs = BTreeMap::new();
-        flatten(&m["fields"], &mut String::new(), &mut theirs);
+        let theirs = flatten(&m["fields"]);
         let mine = ours(&w.msg);
-        for (k, v) in &mine {
-            assert_eq!(
-                theirs.get(k),
-                Some(v),
-                "{} on {}: field {k}",
-                w.msg.type_name(),
-                w.topic
-            );
-        }
         assert_eq!(
-            theirs.keys().collect::<Vec<_>>(),
-            mine.keys().collect::<Vec<_>>(),
-            "{}: field sets differ",
-            w.msg.type_name()
+            first_difference(&mine, &theirs),
+            None,
+            "{} on {}",
+            w.msg.type_name(),
+            w.topic
         );
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -53,8 +53,18 @@ struct LinkSums {
     force: [Vector3<f64>; NQ + 1],
 }
 
+/// Body points evaluated together: the face loops run across them (structure of arrays), so
+/// the compiler vectorises them and the face test is a select, not a branch.
+const LANES: usize = 8;
+
 /// `h(q)` of eq. (2) at the configuration of the last [`fk`], and optionally `∂h/∂q`.
 /// Also lowers `nearest[i]` to the smallest `d_i` seen for obstacle `i`.
+///
+/// Every body point sees the same operations in the same order as the plain form (per face
+/// `d̂ = a·p - b` as nalgebra's `dot`, `d += 2 d̂` and `∂d/∂p += 2 a` where `d̂ > 0`; per
+/// obstacle `1/(d + δ)` and `∂h/∂p -= ∂d/∂p /(d + δ)²`); `h` adds each point's sum over the
+/// obstacles in body-point order, so with one obstacle (every shipped scenario) the result is
+/// bit for bit the point-by-point loop's (`tests` keep that loop as the reference).
 pub fn configuration_cost(
     model: &Model,
     data: &Data,
@@ -69,35 +79,54 @@ pub fn configuration_cost(
         force: [Vector3::zeros(); NQ + 1],
     };
     let mut h = 0.0;
-    for bp in &model.body_points {
-        let p = data
-            .world_from_link(bp.link)
-            .transform_point(&bp.offset_in_link_m);
-        let mut grad_p = Vector3::zeros();
+    for chunk in model.body_points.chunks(LANES) {
+        let n = chunk.len();
+        let (mut px, mut py, mut pz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (k, bp) in chunk.iter().enumerate() {
+            let p = data
+                .world_from_link(bp.link)
+                .transform_point(&bp.offset_in_link_m);
+            (px[k], py[k], pz[k]) = (p.x, p.y, p.z);
+        }
+        let mut h_point = [0.0; LANES];
+        let (mut gx, mut gy, mut gz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (i, obs) in obstacles.iter().enumerate() {
-            let mut d = 0.0;
-            let mut dd_dp = Vector3::zeros();
+            let mut d = [0.0; LANES];
+            let (mut ex, mut ey, mut ez) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
             for (a, b) in obs.normals.iter().zip(&obs.offsets) {
-                let dh = a.dot(&p) - b;
-                if dh > 0.0 {
-                    d += 2.0 * dh;
-                    if want_grad {
-                        dd_dp += a * 2.0;
-                    }
+                let (tx, ty, tz) = (a.x * 2.0, a.y * 2.0, a.z * 2.0);
+                for k in 0..LANES {
+                    let dh = a.x * px[k] + a.y * py[k] + a.z * pz[k] - b;
+                    let outside = dh > 0.0;
+                    // Adding +0.0 leaves every sum as it was (none is ever -0.0).
+                    d[k] += if outside { 2.0 * dh } else { 0.0 };
+                    ex[k] += if outside { tx } else { 0.0 };
+                    ey[k] += if outside { ty } else { 0.0 };
+                    ez[k] += if outside { tz } else { 0.0 };
                 }
             }
-            if d < nearest[i] {
-                nearest[i] = d;
+            for &dk in &d[..n] {
+                if dk < nearest[i] {
+                    nearest[i] = dk;
+                }
             }
-            let inv = 1.0 / (d + delta_m);
-            h += inv;
-            if want_grad {
-                grad_p -= dd_dp * (inv * inv);
+            for k in 0..LANES {
+                let inv = 1.0 / (d[k] + delta_m);
+                h_point[k] += inv;
+                let w = inv * inv;
+                gx[k] -= ex[k] * w;
+                gy[k] -= ey[k] * w;
+                gz[k] -= ez[k] * w;
             }
         }
-        if want_grad {
-            sums.moment[bp.link] += p.cross(&grad_p);
-            sums.force[bp.link] += grad_p;
+        for (k, bp) in chunk.iter().enumerate() {
+            h += h_point[k];
+            if want_grad {
+                let p = Vector3::new(px[k], py[k], pz[k]);
+                let grad_p = Vector3::new(gx[k], gy[k], gz[k]);
+                sums.moment[bp.link] += p.cross(&grad_p);
+                sums.force[bp.link] += grad_p;
+            }
         }
     }
     if let Some(g) = gradient_q {
@@ -225,4 +254,143 @@ pub fn perturb_grasp(com_from_grasp: &Isometry3<f64>, epsilon: &Vector6<f64>) ->
         nalgebra::Translation3::from(com_from_grasp.translation.vector + dt),
         dr * com_from_grasp.rotation,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::panda::JointVector;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The point-by-point form of eqs. (1)–(2) and `∂h/∂q` (the reference the vectorised
+    /// [`configuration_cost`] must reproduce).
+    fn reference_cost(
+        model: &Model,
+        data: &Data,
+        obstacles: &[Polytope],
+        delta_m: f64,
+        nearest: &mut [f64],
+    ) -> (f64, JointVector) {
+        let mut moment = [Vector3::zeros(); NQ + 1];
+        let mut force = [Vector3::zeros(); NQ + 1];
+        let mut h = 0.0;
+        for bp in &model.body_points {
+            let p = data
+                .world_from_link(bp.link)
+                .transform_point(&bp.offset_in_link_m);
+            let mut grad_p = Vector3::zeros();
+            for (i, obs) in obstacles.iter().enumerate() {
+                let mut d = 0.0;
+                let mut dd_dp = Vector3::zeros();
+                for (a, b) in obs.normals.iter().zip(&obs.offsets) {
+                    let dh = a.dot(&p) - b;
+                    if dh > 0.0 {
+                        d += 2.0 * dh;
+                        dd_dp += a * 2.0;
+                    }
+                }
+                if d < nearest[i] {
+                    nearest[i] = d;
+                }
+                let inv = 1.0 / (d + delta_m);
+                h += inv;
+                grad_p -= dd_dp * (inv * inv);
+            }
+            moment[bp.link] += p.cross(&grad_p);
+            force[bp.link] += grad_p;
+        }
+        let mut g = JointVector::zeros();
+        let (mut m, mut f) = (Vector3::zeros(), Vector3::zeros());
+        for j in (0..NQ).rev() {
+            m += moment[j + 1];
+            f += force[j + 1];
+            let frame = &data.world_from_frame[j];
+            g[j] = frame
+                .rotation
+                .column(2)
+                .dot(&(m - frame.translation.cross(&f)));
+        }
+        (h, g)
+    }
+
+    fn random_box(rng: &mut ChaCha8Rng) -> Polytope {
+        let pose = Isometry3::from_parts(
+            Translation3::new(
+                rng.random_range(0.1..0.7),
+                rng.random_range(-0.4..0.4),
+                rng.random_range(0.0..0.6),
+            ),
+            UnitQuaternion::from_euler_angles(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-3.0..3.0),
+            ),
+        );
+        let half = Vector3::new(
+            rng.random_range(0.02..0.2),
+            rng.random_range(0.02..0.2),
+            rng.random_range(0.02..0.2),
+        );
+        Polytope::from_box(&pose, &half).unwrap()
+    }
+
+    /// One obstacle: the same bits as the point-by-point loop (cost, gradient, nearest), on
+    /// 2,000 random configurations and boxes, many of them touching the arm.
+    #[test]
+    fn the_vectorised_cost_is_the_point_by_point_loop_bit_for_bit() {
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut touching = 0;
+        for _ in 0..2000 {
+            let q = JointVector::from_fn(|i, _| {
+                rng.random_range(model.q_min_rad[i]..model.q_max_rad[i])
+            });
+            fk(&model, &mut data, &q);
+            let obstacles = [random_box(&mut rng)];
+            let mut n_ref = [f64::INFINITY];
+            let (h_ref, g_ref) = reference_cost(&model, &data, &obstacles, 0.01, &mut n_ref);
+            let mut n = [f64::INFINITY];
+            let mut g = JointVector::zeros();
+            let h = configuration_cost(&model, &data, &obstacles, 0.01, Some(&mut g), &mut n);
+            assert_eq!(h.to_bits(), h_ref.to_bits(), "h at {q:?}");
+            for j in 0..NQ {
+                assert_eq!(g[j].to_bits(), g_ref[j].to_bits(), "dh/dq{j} at {q:?}");
+            }
+            assert_eq!(n[0].to_bits(), n_ref[0].to_bits());
+            let mut n2 = [f64::INFINITY];
+            let h2 = configuration_cost(&model, &data, &obstacles, 0.01, None, &mut n2);
+            assert_eq!(h2.to_bits(), h.to_bits(), "without the gradient");
+            if n_ref[0] == 0.0 {
+                touching += 1;
+            }
+        }
+        assert!(touching > 20, "only {touching} configurations touch a box");
+    }
+
+    /// Several obstacles: `h` sums per point first, so it agrees to rounding; the gradient and
+    /// the nearest distances are still exact.
+    #[test]
+    fn with_several_obstacles_the_cost_agrees_to_rounding() {
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        for _ in 0..500 {
+            let q = JointVector::from_fn(|i, _| {
+                rng.random_range(model.q_min_rad[i]..model.q_max_rad[i])
+            });
+            fk(&model, &mut data, &q);
+            let obstacles: Vec<Polytope> = (0..3).map(|_| random_box(&mut rng)).collect();
+            let mut n_ref = [f64::INFINITY; 3];
+            let (h_ref, g_ref) = reference_cost(&model, &data, &obstacles, 0.01, &mut n_ref);
+            let mut n = [f64::INFINITY; 3];
+            let mut g = JointVector::zeros();
+            let h = configuration_cost(&model, &data, &obstacles, 0.01, Some(&mut g), &mut n);
+            assert!((h - h_ref).abs() <= 1e-12 * h_ref, "{h} vs {h_ref}");
+            assert_eq!(g, g_ref);
+            assert_eq!(n, n_ref);
+        }
+    }
 }
