@@ -1,11 +1,19 @@
 //! Panda kinematics and dynamics on one core. Targets (issue 2): FK + TCP Jacobian ≤ 150 ns,
 //! RNEA ≤ 400 ns, CRBA ≤ 400 ns. `baseline/sin_cos_7` (seven sin_cos calls, the floor of any
 //! FK) is measured in the same run so figures can be read as ratios.
+//!
+//! The `shared/*` benchmarks (issue 13) cycle through the 1,000 states of
+//! `support/states.rs`, one call per state, the same states and the same work as the C++
+//! Pinocchio benchmark (`bench/pinocchio/`); `scripts/bench-report` puts them side by side.
+
+#[allow(dead_code)]
+#[path = "support/states.rs"]
+mod states;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::panda::{
-    crba, fk, frame_jacobian, frame_jacobian_into, ik, rnea, Data, FrameId, IkOptions, JointVector,
-    Model,
+    aba, crba, crba_fast, fk, fk_fast, forward_dynamics, frame_jacobian, frame_jacobian_into, ik,
+    rnea, Data, FrameId, IkOptions, JointVector, Model,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::hint::black_box;
@@ -86,5 +94,61 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// `f` on state `k`, `k` cycling through the shared states: one call per iteration.
+fn cycle<T>(
+    c: &mut Criterion,
+    name: &str,
+    states: &[states::State],
+    mut f: impl FnMut(&states::State) -> T,
+) {
+    c.bench_function(name, |b| {
+        let mut k = 0;
+        b.iter(|| {
+            let s = &states[k];
+            k = if k + 1 == states.len() { 0 } else { k + 1 };
+            f(black_box(s))
+        })
+    });
+}
+
+fn shared(c: &mut Criterion) {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let states = states::states();
+    let v = |a: &[f64; 7]| JointVector::from_column_slice(a);
+    let mut jac = graspcue_model::panda::Jacobian::zeros();
+    cycle(c, "shared/fk+jacobian_tcp", &states, |s| {
+        fk(&model, &mut data, &v(&s.q));
+        frame_jacobian_into(&data, FrameId::Tcp, &mut jac);
+        black_box(&jac);
+        data.world_from_frame[9].translation.x
+    });
+    cycle(c, "shared/fk+jacobian_tcp_fast", &states, |s| {
+        fk_fast(&model, &mut data, &v(&s.q));
+        frame_jacobian_into(&data, FrameId::Tcp, &mut jac);
+        black_box(&jac);
+        data.world_from_frame[9].translation.x
+    });
+    cycle(c, "shared/fk", &states, |s| {
+        fk(&model, &mut data, &v(&s.q));
+        data.world_from_frame[9].translation.x
+    });
+    cycle(c, "shared/rnea", &states, |s| {
+        rnea(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.qdd))
+    });
+    cycle(c, "shared/crba", &states, |s| {
+        crba(&model, &mut data, &v(&s.q))
+    });
+    cycle(c, "shared/crba_fast", &states, |s| {
+        crba_fast(&model, &mut data, &v(&s.q))
+    });
+    cycle(c, "shared/forward_dynamics", &states, |s| {
+        forward_dynamics(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.tau), None)
+    });
+    cycle(c, "shared/aba", &states, |s| {
+        aba(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.tau))
+    });
+}
+
+criterion_group!(benches, bench, shared);
 criterion_main!(benches);

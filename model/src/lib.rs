@@ -35,3 +35,4 @@ pub mod post_grasp;
 pub mod scene;
 pub mod se3;
 pub mod teleop;
+pub mod trig;

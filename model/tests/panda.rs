@@ -1,9 +1,9 @@
 //! Panda kinematics and dynamics, each quantity cross-checked a second, independent way.
 
 use graspcue_model::panda::{
-    self, body_point_jacobian, body_points, coriolis, crba, fk, frame_jacobian, friction, gravity,
-    ik, ik_from, point_jacobian, potential_energy, rnea, Data, FrameId, IkOptions, IkStatus,
-    JointVector, Model, TcpKinematics, NQ,
+    self, aba, body_point_jacobian, body_points, coriolis, crba, fk, forward_dynamics,
+    frame_jacobian, friction, gravity, ik, ik_from, point_jacobian, potential_energy, rnea, Data,
+    FrameId, IkOptions, IkStatus, JointVector, Model, TcpKinematics, NQ,
 };
 use graspcue_model::se3::{orientation_error, Transform};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -514,4 +514,160 @@ fn ik_null_space_posture_moves_the_elbow_not_the_tcp() {
     );
     assert!((a.q - posture_a).norm() < (b.q - posture_a).norm());
     assert!((b.q - posture_b).norm() < (a.q - posture_b).norm());
+}
+
+/// Scale of a comparison: absolute below 1, relative to the larger magnitude above.
+fn scaled_error(a: &JointVector, b: &JointVector) -> f64 {
+    (a - b).amax() / b.amax().max(1.0)
+}
+
+#[test]
+fn aba_equals_crba_cholesky_forward_dynamics() {
+    // Two algorithms for M⁻¹ (tau - c - g): Featherstone's articulated bodies against CRBA +
+    // Cholesky + RNEA (forward_dynamics, which subtracts friction: pass tau + friction).
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let mut worst = 0.0f64;
+    for _ in 0..2000 {
+        let q = random_q(&model, &mut rng, 0.0);
+        let qd = JointVector::from_fn(|i, _| {
+            rng.random_range(-model.dq_max_rad_per_s[i]..model.dq_max_rad_per_s[i])
+        });
+        let tau = JointVector::from_fn(|i, _| {
+            rng.random_range(-model.tau_max_nm[i]..model.tau_max_nm[i])
+        });
+        let got = aba(&model, &mut data, &q, &qd, &tau);
+        let want = forward_dynamics(
+            &model,
+            &mut data,
+            &q,
+            &qd,
+            &(tau + friction(&model, &qd)),
+            None,
+        )
+        .expect("M is positive definite");
+        let err = scaled_error(&got, &want);
+        worst = worst.max(err);
+        assert!(err <= 1e-10, "q {q} qd {qd} tau {tau}: aba {got} vs {want}");
+    }
+    eprintln!("aba vs forward_dynamics: largest scaled difference {worst:e}");
+}
+
+#[test]
+fn aba_inverts_rnea() {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(32);
+    for _ in 0..1000 {
+        let q = random_q(&model, &mut rng, 0.0);
+        let qd = random_vec(&mut rng, 2.0);
+        let qdd = random_vec(&mut rng, 15.0);
+        let tau = rnea(&model, &mut data, &q, &qd, &qdd);
+        let back = aba(&model, &mut data, &q, &qd, &tau);
+        assert!(scaled_error(&back, &qdd) <= 1e-10, "{back} vs {qdd}");
+    }
+}
+
+#[test]
+fn aba_of_the_bare_arm_and_at_rest() {
+    // Without the hand (a different link 7) and at rest with the gravity torques: zero motion.
+    for model in [Model::panda_arm_only(), Model::panda_with_hand()] {
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(33);
+        for _ in 0..200 {
+            let q = random_q(&model, &mut rng, 0.0);
+            let zero = JointVector::zeros();
+            let g = gravity(&model, &mut data, &q);
+            let qdd = aba(&model, &mut data, &q, &zero, &g);
+            assert!(qdd.amax() <= 1e-10, "{qdd}");
+            let tau = random_vec(&mut rng, 10.0);
+            let qd = random_vec(&mut rng, 1.0);
+            let got = aba(&model, &mut data, &q, &qd, &tau);
+            let m = crba(&model, &mut data, &q);
+            let c = coriolis(&model, &mut data, &q, &qd);
+            let want = m.cholesky().unwrap().solve(&(tau - c - g));
+            assert!(scaled_error(&got, &want) <= 1e-10, "{got} vs {want}");
+        }
+    }
+}
+
+#[test]
+fn forward_dynamics_is_bit_identical_to_rnea_crba_and_nalgebras_cholesky() {
+    // forward_dynamics reuses RNEA's link transforms in CRBA and factors with linalg::Cholesky:
+    // the same operations as RNEA, CRBA and nalgebra's Cholesky one after the other.
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(34);
+    for case in 0..5000 {
+        let q = random_q(&model, &mut rng, 0.0);
+        let qd = random_vec(&mut rng, 2.0);
+        let tau = random_vec(&mut rng, 30.0);
+        let added = (case % 2 == 1).then(|| {
+            let j = nalgebra::SMatrix::<f64, 3, 7>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            j.transpose() * j * 1.5
+        });
+        let got = forward_dynamics(&model, &mut data, &q, &qd, &tau, added.as_ref()).unwrap();
+        let bias = rnea(&model, &mut data, &q, &qd, &JointVector::zeros());
+        let mut m = crba(&model, &mut data, &q);
+        if let Some(a) = &added {
+            m += a;
+        }
+        let want = m
+            .cholesky()
+            .unwrap()
+            .solve(&(tau - bias - friction(&model, &qd)));
+        let same = got
+            .iter()
+            .zip(want.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "case {case}: {got} vs {want}");
+        assert_eq!(data.bias, bias);
+    }
+}
+
+#[test]
+fn crba_fast_matches_crba() {
+    for model in [Model::panda_with_hand(), Model::panda_arm_only()] {
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(35);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let q = random_q(&model, &mut rng, 0.0);
+            let fast = panda::crba_fast(&model, &mut data, &q);
+            assert_eq!(data.mass_matrix, fast);
+            let m = crba(&model, &mut data, &q);
+            assert_eq!(fast, fast.transpose());
+            let err = (fast - m).amax() / m.amax();
+            worst = worst.max(err);
+            assert!(err <= 1e-14, "q {q}: {fast} vs {m}");
+        }
+        eprintln!("crba_fast vs crba: largest relative difference {worst:e}");
+    }
+}
+
+#[test]
+fn fk_fast_matches_fk() {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut fast = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(36);
+    let mut worst = 0.0f64;
+    for _ in 0..20_000 {
+        let q = random_q(&model, &mut rng, 0.0);
+        fk(&model, &mut data, &q);
+        panda::fk_fast(&model, &mut fast, &q);
+        for (a, b) in data
+            .world_from_frame
+            .iter()
+            .zip(fast.world_from_frame.iter())
+        {
+            let err = (a.rotation - b.rotation)
+                .amax()
+                .max((a.translation - b.translation).amax());
+            worst = worst.max(err);
+            assert!(err <= 1e-15, "q {q}: {err:e}");
+        }
+    }
+    eprintln!("fk_fast vs fk: largest difference {worst:e}");
 }

@@ -9,14 +9,18 @@
 //! the full reach phase to the 20 s timeout with the policy's cues on. `baseline/fk_20000`
 //! (one forward kinematics per simulated tick) is measured in the same run so the figures can
 //! be read as ratios.
+//!
+//! `cue/p7_tick` is HG-2's share of a tick (issue 13: ≤ 2 µs): `compute_cue` for P7 with the
+//! plan's guidance, one call per tick along a 1 s straight reach in joint space from the start
+//! configuration to a desired grasp's, the memory carried from tick to tick as in a trial.
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use graspcue_log::grasp_log::GraspLogInput;
 use graspcue_log::mcap_write::WriterOptions;
 use graspcue_log::scenario::Scenario;
 use graspcue_log::trial_log::TrialLog;
-use graspcue_model::panda::{fk, Data, JointVector, Model};
-use graspcue_model::teleop::cue::{Policy, PolicyId};
+use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
+use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, Policy, PolicyId};
 use graspcue_record::grasps::{plan_grasps, GraspPlan};
 use graspcue_record::trial::{
     master_layout, run_trial, trial_log_header, Outcome, TrialInput, TrialResult,
@@ -125,6 +129,51 @@ fn bench(c: &mut Criterion) {
                 fk(&model, &mut data, &q);
             }
             data.world_from_frame[9].translation.x
+        })
+    });
+    group.finish();
+
+    let guidance = graspcue_record::trial::guidance(&scenario, &plan);
+    let policy = scenario.trial.policy(PolicyId::P7).unwrap();
+    let q_goal = guidance
+        .grasps
+        .iter()
+        .find_map(|g| g.q_grasp)
+        .expect("Task II has a desired grasp");
+    let reach: Vec<_> = (0..1000)
+        .map(|k| {
+            let qk = q + (q_goal - q) * (k as f64 / 999.0);
+            fk(&model, &mut data, &qk);
+            let mut jac = Jacobian::zeros();
+            frame_jacobian_into(&data, FrameId::Tcp, &mut jac);
+            (
+                qk,
+                q_goal - q,
+                data.world_from(FrameId::Tcp).to_isometry(),
+                jac,
+            )
+        })
+        .collect();
+    let mut memory = CueMemory::default();
+    let mut group = c.benchmark_group("cue");
+    group.bench_function("p7_tick", |b| {
+        let mut k = 0;
+        b.iter(|| {
+            let (q, qd, hand, jac) = &reach[k];
+            k = if k + 1 == reach.len() { 0 } else { k + 1 };
+            compute_cue(
+                &model,
+                &mut data,
+                &policy,
+                &guidance,
+                &mut memory,
+                &CueInput {
+                    q,
+                    qd,
+                    world_from_hand: hand,
+                    jac_tcp: jac,
+                },
+            )
         })
     });
     group.finish();

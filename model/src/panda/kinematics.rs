@@ -9,9 +9,20 @@ use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3};
 /// Modified DH (panda.md): `world_from_link_i = world_from_link_{i-1} · RotX(alpha) · TransX(a)
 /// · RotZ(q_i) · TransZ(d)`; then flange, hand and TCP as fixed transforms of link 7.
 pub fn fk(model: &Model, data: &mut Data, q: &JointVector) {
+    fk_with(model, data, q, f64::sin_cos)
+}
+
+/// [`fk`] with [`crate::trig::sin_cos`] instead of libm's: within a few units of 2⁻⁵³ of [`fk`]
+/// (tested), not bit-identical, so the recorder keeps [`fk`].
+pub fn fk_fast(model: &Model, data: &mut Data, q: &JointVector) {
+    fk_with(model, data, q, crate::trig::sin_cos)
+}
+
+#[inline(always)]
+fn fk_with(model: &Model, data: &mut Data, q: &JointVector, sin_cos: impl Fn(f64) -> (f64, f64)) {
     let mut world_from_prev = Transform::IDENTITY;
     for i in 0..NQ {
-        world_from_prev = compose_dh(&world_from_prev, &model.dh[i], q[i]);
+        world_from_prev = compose_dh(&world_from_prev, &model.dh[i], sin_cos(q[i]));
         data.world_from_frame[i] = world_from_prev;
     }
     let world_from_flange = world_from_prev.compose(&model.link7_from_flange);
@@ -25,8 +36,7 @@ pub fn fk(model: &Model, data: &mut Data, q: &JointVector) {
 /// `A = R RotX(α)` touches columns 2 and 3, `A RotZ(q)` columns 1 and 2, and the translation is
 /// `t + R (a, -d sin α, d cos α)`.
 #[inline(always)]
-fn compose_dh(prev: &Transform, row: &super::DhRow, q_rad: f64) -> Transform {
-    let (s, c) = q_rad.sin_cos();
+fn compose_dh(prev: &Transform, row: &super::DhRow, (s, c): (f64, f64)) -> Transform {
     let r = &prev.rotation;
     let (r1, r2, r3) = (r.column(0), r.column(1), r.column(2));
     let origin = row.origin_in_parent();

@@ -11,7 +11,9 @@
 //!   first, base frame, at the frame origin / point);
 //! - [`body_points`] and [`body_point_jacobian`] serve the collision cost of seed 000 §II.A;
 //! - [`ik`] solves a full TCP pose by damped least squares (see [`ik`] module);
-//! - [`rnea`], [`crba`], [`coriolis`], [`gravity`], [`friction`] are the rigid-body dynamics.
+//! - [`rnea`], [`crba`], [`coriolis`], [`gravity`], [`friction`] are the rigid-body dynamics;
+//!   [`aba`] is the articulated-body forward dynamics (Featherstone), [`forward_dynamics`] the
+//!   CRBA + Cholesky form the trial loop integrates.
 //!
 //! The base frame is the robot's `panda_link0`: z up, gravity 9.81 m/s² along -z.
 
@@ -20,12 +22,14 @@ mod geometry;
 pub mod ik;
 mod kinematics;
 
-pub use dynamics::{coriolis, crba, forward_dynamics, friction, gravity, potential_energy, rnea};
+pub use dynamics::{
+    aba, coriolis, crba, crba_fast, forward_dynamics, friction, gravity, potential_energy, rnea,
+};
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, ik_from, IkOptions, IkResult, IkStatus, TcpKinematics};
 pub use kinematics::{
-    body_point_jacobian, body_points, fk, frame_jacobian, frame_jacobian_into, point_jacobian,
-    point_jacobian_into, tcp_pose,
+    body_point_jacobian, body_points, fk, fk_fast, frame_jacobian, frame_jacobian_into,
+    point_jacobian, point_jacobian_into, tcp_pose,
 };
 
 use crate::se3::Transform;
@@ -445,6 +449,47 @@ pub struct Data {
     pub mass_matrix: MassMatrix,
     /// `c(q, qd) + g(q)` of the last [`forward_dynamics`] call.
     pub bias: JointVector,
+    pub(crate) aba: AbaScratch,
+}
+
+/// Scratch space of [`aba`], per link in its own frame: spatial vectors as (angular or moment,
+/// linear or force), the articulated-body inertia in 3×3 blocks `[[A, B], [Bᵀ, C]]`.
+#[derive(Clone, Debug)]
+pub(crate) struct AbaScratch {
+    /// `(sin q, cos q)`.
+    pub(crate) sc: [(f64, f64); NQ],
+    /// Velocity-product acceleration `c = v × S qd`: (c_ang x, y, c_lin x, y); z parts are 0.
+    pub(crate) c: [[f64; 4]; NQ],
+    /// Articulated-body inertia blocks (`B` by rows).
+    pub(crate) ia_a: [dynamics::Sym3; NQ],
+    pub(crate) ia_b: [[[f64; 3]; 3]; NQ],
+    pub(crate) ia_c: [dynamics::Sym3; NQ],
+    /// Articulated-body bias force (moment about the link origin, force).
+    pub(crate) pn: [[f64; 3]; NQ],
+    pub(crate) pf: [[f64; 3]; NQ],
+    /// `U = I^A S` (angular, linear), `D = Sᵀ U`, `u = tau - Sᵀ p^A`.
+    pub(crate) u: [[f64; 6]; NQ],
+    pub(crate) d: [f64; NQ],
+    pub(crate) tau_u: [f64; NQ],
+}
+
+impl AbaScratch {
+    fn new() -> AbaScratch {
+        let v3 = [[0.0; 3]; NQ];
+        let s = [dynamics::Sym3::default(); NQ];
+        AbaScratch {
+            sc: [(0.0, 0.0); NQ],
+            c: [[0.0; 4]; NQ],
+            ia_a: s,
+            ia_b: [[[0.0; 3]; 3]; NQ],
+            ia_c: s,
+            pn: v3,
+            pf: v3,
+            u: [[0.0; 6]; NQ],
+            d: [0.0; NQ],
+            tau_u: [0.0; NQ],
+        }
+    }
 }
 
 impl Data {
@@ -462,6 +507,7 @@ impl Data {
             composite_inertia: [Matrix3::zeros(); NQ],
             mass_matrix: MassMatrix::zeros(),
             bias: JointVector::zeros(),
+            aba: AbaScratch::new(),
         }
     }
 
