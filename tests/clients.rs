@@ -1,6 +1,6 @@
 //! Real clients on every kind of log we write (issue 12.1): a grasp log, trial logs of every law
-//! family (P1 no cues, P2 HG-1, P7 HG-2, P8/P9 guidance, the Panda master and the impedance
-//! device) and an offline cues log (`graspcue cues`, no master).
+//! family (P1 no cues, P2 HG-1, P7 HG-2, P8/P9 guidance; Tasks I, II and the clutter scene)
+//! and an offline cues log (`graspcue cues`, no master).
 //!
 //! - Python `mcap` + `mcap-ros2-support` and Foxglove's decoders (`@mcap/core`,
 //!   `@foxglove/rosmsg2-serialization`) decode every message from the schemas in the file, and
@@ -61,7 +61,7 @@ fn logs() -> &'static [(String, PathBuf)] {
         ];
         let dir = scratch();
         for (what, scenario, policy) in [
-            ("trial P8, impedance device, clutter", "clutter.toml", "P8"),
+            ("trial P8, clutter", "clutter.toml", "P8"),
             ("trial P9", "task2.toml", "P9"),
         ] {
             let out = dir.join(format!("{policy}.mcap"));

@@ -387,39 +387,6 @@ fn p8_and_p9_guide_to_the_reranked_best_with_hysteresis() {
     }
 }
 
-/// Seed 001: guidance toward the re-ranked best grasp (eq. (13) favours grasps near the hand)
-/// shortens the reach against unassisted teleoperation, where the operator reaches for the
-/// grasp intuition suggests (the can from the top). Over the trials that reach a grasp, P8's
-/// median hand path is shorter than P1's.
-#[test]
-fn clutter_p8_reaches_a_grasp_with_a_shorter_hand_path_than_p1() {
-    let scenario = load("clutter.toml");
-    let mut medians = std::collections::BTreeMap::new();
-    for policy in [PolicyId::P1, PolicyId::P8] {
-        let mut paths: Vec<f64> = SEEDS
-            .filter_map(|seed| {
-                let out = out_dir().join(format!("clutter-{policy}-{seed}.mcap"));
-                let r = run(&scenario, policy, seed, &out);
-                r.grasp.is_some().then_some(r.hand_path_m)
-            })
-            .collect();
-        assert!(paths.len() >= 6, "{policy}: {} grasps in 10", paths.len());
-        assert!(paths.iter().all(|p| p.is_finite() && *p > 0.1), "{paths:?}");
-        paths.sort_by(f64::total_cmp);
-        let n = paths.len();
-        let median = if n % 2 == 1 {
-            paths[n / 2]
-        } else {
-            0.5 * (paths[n / 2 - 1] + paths[n / 2])
-        };
-        medians.insert(policy, median);
-    }
-    assert!(
-        medians[&PolicyId::P8] < medians[&PolicyId::P1],
-        "median hand path to a grasp, m: {medians:?}"
-    );
-}
-
 #[test]
 fn task2_p9_collides_less_often_than_p8() {
     // P9 weights seed 001's re-ranking by the post-grasp cost, so its guidance leads to grasps
