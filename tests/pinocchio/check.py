@@ -12,8 +12,10 @@ states and graspcue_model::panda's results on each. This script
    inertias (links 1..6 and link 7 alone, the palm, the fingers), the frames panda_link8,
    panda_hand and panda_hand_tcp on joint 7; then locks the finger joints at half our opening
    (pinocchio.buildReducedModel), which merges hand and fingers into joint 7's body as our model
-   does, and checks that merged inertia against ours. The URDF prints 9 decimals, so these
-   checks, and forward kinematics on the URDF model as loaded, hold to 1e-9 and no better;
+   does, and checks that merged inertia against ours. The URDF prints 9 decimals (each number
+   within 5e-10 of ours), so these checks hold to 1e-9 and no better; forward kinematics on the
+   URDF model as loaded, where those errors add up along the chain of ten transforms, is
+   checked to URDF_FK_TOLERANCE = 1e-8;
 3. overwrites the reduced model's placements, inertias and frame placements with our exact
    (full double precision) parameters, so that the comparison measures the algorithms, not the
    printing, and compares on every state, to TOLERANCE:
@@ -57,6 +59,7 @@ except ImportError as e:  # nothing skips: the oracle must run
     )
 
 MASK = (1 << 64) - 1
+URDF_FK_TOLERANCE = 1e-8
 
 
 def splitmix64_states(seed, count, limits):
@@ -92,8 +95,8 @@ def inertia(d):
 
 
 def se3_error(a, b):
-    return max(
-        np.abs(a.rotation - b.rotation).max(), np.abs(a.translation - b.translation).max()
+    return float(
+        max(np.abs(a.rotation - b.rotation).max(), np.abs(a.translation - b.translation).max())
     )
 
 
@@ -286,14 +289,15 @@ def main():
     for key, err in max_error.items():
         print(f"check.py: {key:26s} max error {err:.3e} (case {worst_case[key]})", file=sys.stderr)
     print(
-        "check.py: on the URDF as loaded (9 printed decimals), for information: "
+        f"check.py: on the URDF as loaded (9 printed decimals; poses checked to {URDF_FK_TOLERANCE:e}, "
+        "the rest for information): "
         + ", ".join(f"{k} {v:.3e}" for k, v in loaded.items()),
         file=sys.stderr,
     )
     print(json.dumps({"cases": len(cases), "max_error": max_error, "urdf": urdf_report, "urdf_as_loaded": loaded}))
     bad = [k for k, v in max_error.items() if not v <= tol]
-    if loaded["poses"] > 1e-9:
-        bad.append(f"poses on the URDF as loaded ({loaded['poses']:e} > 1e-9)")
+    if not loaded["poses"] <= URDF_FK_TOLERANCE:
+        bad.append(f"poses on the URDF as loaded ({loaded['poses']:e} > {URDF_FK_TOLERANCE:e})")
     if bad:
         fail("disagreement beyond tolerance: " + ", ".join(f"{b} (worst case {worst_case.get(b, '?')})" for b in bad))
 
