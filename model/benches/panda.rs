@@ -13,7 +13,7 @@ mod states;
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::panda::{
     aba, crba, crba_fast, fk, fk_fast, forward_dynamics, frame_jacobian, frame_jacobian_into, ik,
-    rnea, Data, FrameId, IkOptions, JointVector, Model,
+    rnea, rnea_fast, Data, FrameId, IkOptions, JointVector, Model,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::hint::black_box;
@@ -135,6 +135,9 @@ fn shared(c: &mut Criterion) {
     });
     cycle(c, "shared/rnea", &states, |s| {
         rnea(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.qdd))
+    });
+    cycle(c, "shared/rnea_fast", &states, |s| {
+        rnea_fast(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.qdd))
     });
     cycle(c, "shared/crba", &states, |s| {
         crba(&model, &mut data, &v(&s.q))

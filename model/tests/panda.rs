@@ -671,3 +671,23 @@ fn fk_fast_matches_fk() {
     }
     eprintln!("fk_fast vs fk: largest difference {worst:e}");
 }
+
+#[test]
+fn rnea_fast_matches_rnea() {
+    for model in [Model::panda_with_hand(), Model::panda_arm_only()] {
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(37);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let q = random_q(&model, &mut rng, 0.0);
+            let qd = random_vec(&mut rng, 2.5);
+            let qdd = random_vec(&mut rng, 20.0);
+            let fast = panda::rnea_fast(&model, &mut data, &q, &qd, &qdd);
+            let want = rnea(&model, &mut data, &q, &qd, &qdd);
+            let err = scaled_error(&fast, &want);
+            worst = worst.max(err);
+            assert!(err <= 1e-14, "q {q} qd {qd} qdd {qdd}: {fast} vs {want}");
+        }
+        eprintln!("rnea_fast vs rnea: largest scaled difference {worst:e}");
+    }
+}

@@ -55,6 +55,25 @@ fn rnea_with_gravity(
     qdd: &JointVector,
     gravity: &Vector3<f64>,
 ) -> JointVector {
+    avx2_dispatch!(rnea_with_gravity_impl(
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        qd: &JointVector,
+        qdd: &JointVector,
+        gravity: &Vector3<f64>,
+    ) -> JointVector)
+}
+
+#[inline(always)]
+fn rnea_with_gravity_impl(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    qdd: &JointVector,
+    gravity: &Vector3<f64>,
+) -> JointVector {
     let z = Vector3::z();
     // Outward recursion: velocities and accelerations in link frames.
     let mut omega_prev = Vector3::zeros();
@@ -113,6 +132,11 @@ fn rnea_with_gravity(
 /// origin) in its link frame, and folded into the parent with
 /// `I' = R I Rᵀ - m [p]×[p]× - [p]×[R h]× - [R h]×[p]×` (expanded without skew matrices).
 pub fn crba(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
+    avx2_dispatch!(crba_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix)
+}
+
+#[inline(always)]
+fn crba_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
     for i in 0..NQ {
         data.parent_from_link[i] = model.dh[i].parent_from_link(q[i]);
     }
@@ -120,6 +144,7 @@ pub fn crba(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
 }
 
 /// [`crba`] from the `data.parent_from_link` of the configuration (as [`rnea`] leaves them).
+#[inline(always)]
 fn crba_with_transforms(model: &Model, data: &mut Data) -> MassMatrix {
     for i in 0..NQ {
         let link = &model.links[i];
@@ -180,7 +205,33 @@ pub fn forward_dynamics(
     tau: &JointVector,
     added_inertia: Option<&MassMatrix>,
 ) -> Option<JointVector> {
-    let bias = rnea(model, data, q, qd, &JointVector::zeros());
+    avx2_dispatch!(forward_dynamics_impl(
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        qd: &JointVector,
+        tau: &JointVector,
+        added_inertia: Option<&MassMatrix>,
+    ) -> Option<JointVector>)
+}
+
+#[inline(always)]
+fn forward_dynamics_impl(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    tau: &JointVector,
+    added_inertia: Option<&MassMatrix>,
+) -> Option<JointVector> {
+    let bias = rnea_with_gravity_impl(
+        model,
+        data,
+        q,
+        qd,
+        &JointVector::zeros(),
+        &model.gravity_m_per_s2,
+    );
     data.bias = bias;
     // RNEA left the link transforms of q in `data`: CRBA reuses them (the same values).
     let mut m = crba_with_transforms(model, data);
@@ -210,6 +261,23 @@ pub fn forward_dynamics(
 /// sines and cosines come from [`crate::trig::sin_cos`] (libm's within 2⁻⁵³). Gravity enters as
 /// the base accelerating at `-g`. The scratch lives in `data.aba`; nothing is allocated.
 pub fn aba(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    tau: &JointVector,
+) -> JointVector {
+    avx2_dispatch!(aba_impl(
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        qd: &JointVector,
+        tau: &JointVector,
+    ) -> JointVector)
+}
+
+#[inline(always)]
+fn aba_impl(
     model: &Model,
     data: &mut Data,
     q: &JointVector,
@@ -574,6 +642,11 @@ impl Sym3 {
 /// rotation about z by `q`, a shift by `(a, 0, d)` and a planar rotation about x by `α`; and
 /// [`crate::trig::sin_cos`] instead of libm's. Fills and returns `data.mass_matrix`.
 pub fn crba_fast(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
+    avx2_dispatch!(crba_fast_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix)
+}
+
+#[inline(always)]
+fn crba_fast_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
     let mut sc = [(0.0, 0.0); NQ];
     let mut mass = [0.0; NQ];
     let mut h = [[0.0; 3]; NQ];
@@ -669,4 +742,193 @@ pub fn crba_fast(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix 
         }
     }
     data.mass_matrix
+}
+
+/// [`rnea`] with each link transform split as in [`crba_fast`] (`RotX(α) · Trans(a, 0, d) ·
+/// RotZ(q)`: planar rotations and a sparse shift instead of 3×3 products) and
+/// [`crate::trig::sin_cos`]: ulp-close to [`rnea`] (tested), not bit-identical, so the recorder
+/// keeps [`rnea`]. The same recursion (Craig's, link frames, centre-of-mass form); does not
+/// fill `data.parent_from_link`.
+pub fn rnea_fast(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    qdd: &JointVector,
+) -> JointVector {
+    avx2_dispatch!(rnea_fast_impl(
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        qd: &JointVector,
+        qdd: &JointVector,
+    ) -> JointVector)
+}
+
+#[inline(always)]
+fn rnea_fast_impl(
+    model: &Model,
+    _data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+    qdd: &JointVector,
+) -> JointVector {
+    let mut sc = [(0.0, 0.0); NQ];
+    let mut force = [[0.0; 3]; NQ];
+    let mut moment = [[0.0; 3]; NQ];
+    let mut w = [0.0; 3];
+    let mut wd = [0.0; 3];
+    let g = &model.gravity_m_per_s2;
+    let mut vd = [-g.x, -g.y, -g.z];
+    for i in 0..NQ {
+        let (sn, cs) = crate::trig::sin_cos(q[i]);
+        sc[i] = (sn, cs);
+        let row = &model.dh[i];
+        let (sa, ca) = row.sin_cos_alpha();
+        let (a, d) = (row.a_prev_m, row.d_m);
+        // Into the intermediate frame: RotX(α)ᵀ.
+        let rx_t = |v: &[f64; 3]| [v[0], ca * v[1] + sa * v[2], ca * v[2] - sa * v[1]];
+        let wi = rx_t(&w);
+        let wdi = rx_t(&wd);
+        let vdi = rx_t(&vd);
+        // v̇ of the link origin t = (a, 0, d): v̇ + ω̇ × t + ω × (ω × t).
+        let wt = [wi[1] * d, wi[2] * a - wi[0] * d, -wi[1] * a];
+        let wwt = cross(&wi, &wt);
+        let vdt = [
+            vdi[0] + wdi[1] * d + wwt[0],
+            vdi[1] + wdi[2] * a - wdi[0] * d + wwt[1],
+            vdi[2] - wdi[1] * a + wwt[2],
+        ];
+        // Into the link frame: RotZ(q)ᵀ.
+        let rz_t = |v: &[f64; 3]| [cs * v[0] + sn * v[1], cs * v[1] - sn * v[0], v[2]];
+        let w_in = rz_t(&wi);
+        let wd_in = rz_t(&wdi);
+        let v_dot = rz_t(&vdt);
+        // ω = ω_in + qd z, ω̇ = ω̇_in + ω_in × qd z + qdd z.
+        let omega = [w_in[0], w_in[1], w_in[2] + qd[i]];
+        let omega_dot = [
+            wd_in[0] + w_in[1] * qd[i],
+            wd_in[1] - w_in[0] * qd[i],
+            wd_in[2] + qdd[i],
+        ];
+        let link = &model.links[i];
+        let c = [link.com_m.x, link.com_m.y, link.com_m.z];
+        let wc = cross(&omega, &c);
+        let vc = add(&add(&cross(&omega_dot, &c), &cross(&omega, &wc)), &v_dot);
+        let m = link.mass_kg;
+        force[i] = [vc[0] * m, vc[1] * m, vc[2] * m];
+        let ic = &link.inertia_com;
+        let iw = [
+            ic[(0, 0)] * omega[0] + ic[(0, 1)] * omega[1] + ic[(0, 2)] * omega[2],
+            ic[(1, 0)] * omega[0] + ic[(1, 1)] * omega[1] + ic[(1, 2)] * omega[2],
+            ic[(2, 0)] * omega[0] + ic[(2, 1)] * omega[1] + ic[(2, 2)] * omega[2],
+        ];
+        let iwd = [
+            ic[(0, 0)] * omega_dot[0] + ic[(0, 1)] * omega_dot[1] + ic[(0, 2)] * omega_dot[2],
+            ic[(1, 0)] * omega_dot[0] + ic[(1, 1)] * omega_dot[1] + ic[(1, 2)] * omega_dot[2],
+            ic[(2, 0)] * omega_dot[0] + ic[(2, 1)] * omega_dot[1] + ic[(2, 2)] * omega_dot[2],
+        ];
+        // N + c × F (the moment about the link origin).
+        moment[i] = add(&add(&iwd, &cross(&omega, &iw)), &cross(&c, &force[i]));
+        w = omega;
+        wd = omega_dot;
+        vd = v_dot;
+    }
+    let mut tau = JointVector::zeros();
+    let (mut f, mut n) = ([0.0; 3], [0.0; 3]);
+    for i in (0..NQ).rev() {
+        f = add(&force[i], &f);
+        n = add(&moment[i], &n);
+        tau[i] = n[2];
+        if i == 0 {
+            break;
+        }
+        // Into the parent: RotZ(q), the shift n += t × f, RotX(α).
+        let (sn, cs) = sc[i];
+        let row = &model.dh[i];
+        let (sa, ca) = row.sin_cos_alpha();
+        let (a, d) = (row.a_prev_m, row.d_m);
+        let f1 = [cs * f[0] - sn * f[1], sn * f[0] + cs * f[1], f[2]];
+        let n1 = [cs * n[0] - sn * n[1], sn * n[0] + cs * n[1], n[2]];
+        let n2 = [
+            n1[0] - d * f1[1],
+            n1[1] + d * f1[0] - a * f1[2],
+            n1[2] + a * f1[1],
+        ];
+        f = [f1[0], ca * f1[1] - sa * f1[2], sa * f1[1] + ca * f1[2]];
+        n = [n2[0], ca * n2[1] - sa * n2[2], sa * n2[1] + ca * n2[2]];
+    }
+    tau
+}
+
+#[cfg(test)]
+mod avx2_tests {
+    //! The AVX2 builds (what the public functions run on this CPU, when it has AVX2) against the
+    //! baseline builds of the same code (the `_impl` functions, inlined here into code compiled
+    //! for the x86-64 baseline): bit for bit.
+    use super::*;
+    use crate::panda::kinematics;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn same(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    #[test]
+    fn avx2_and_baseline_builds_agree_bit_for_bit() {
+        let model = Model::panda_with_hand();
+        let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+        let mut rng = ChaCha8Rng::seed_from_u64(38);
+        for case in 0..10_000 {
+            let q = JointVector::from_fn(|i, _| {
+                rng.random_range(model.q_min_rad[i]..model.q_max_rad[i])
+            });
+            let qd = JointVector::from_fn(|_, _| rng.random_range(-2.5..2.5));
+            let qdd = JointVector::from_fn(|_, _| rng.random_range(-20.0..20.0));
+            let tau = JointVector::from_fn(|_, _| rng.random_range(-80.0..80.0));
+            let g = model.gravity_m_per_s2;
+            let a = rnea(&model, &mut d1, &q, &qd, &qdd);
+            let b = rnea_with_gravity_impl(&model, &mut d2, &q, &qd, &qdd, &g);
+            assert!(same(a.as_slice(), b.as_slice()), "rnea, case {case}");
+            let a = crba(&model, &mut d1, &q);
+            let b = crba_impl(&model, &mut d2, &q);
+            assert!(same(a.as_slice(), b.as_slice()), "crba, case {case}");
+            let a = forward_dynamics(&model, &mut d1, &q, &qd, &tau, None).unwrap();
+            let b = forward_dynamics_impl(&model, &mut d2, &q, &qd, &tau, None).unwrap();
+            assert!(
+                same(a.as_slice(), b.as_slice()),
+                "forward_dynamics, case {case}"
+            );
+            let a = aba(&model, &mut d1, &q, &qd, &tau);
+            let b = aba_impl(&model, &mut d2, &q, &qd, &tau);
+            assert!(same(a.as_slice(), b.as_slice()), "aba, case {case}");
+            let a = crba_fast(&model, &mut d1, &q);
+            let b = crba_fast_impl(&model, &mut d2, &q);
+            assert!(same(a.as_slice(), b.as_slice()), "crba_fast, case {case}");
+            let a = rnea_fast(&model, &mut d1, &q, &qd, &qdd);
+            let b = rnea_fast_impl(&model, &mut d2, &q, &qd, &qdd);
+            assert!(same(a.as_slice(), b.as_slice()), "rnea_fast, case {case}");
+            for (fast, (f1, f2)) in [
+                (
+                    false,
+                    (
+                        kinematics::fk as fn(&Model, &mut Data, &JointVector),
+                        kinematics::fk_libm as fn(&Model, &mut Data, &JointVector),
+                    ),
+                ),
+                (true, (kinematics::fk_fast, kinematics::fk_trig)),
+            ] {
+                f1(&model, &mut d1, &q);
+                f2(&model, &mut d2, &q);
+                for (x, y) in d1.world_from_frame.iter().zip(d2.world_from_frame.iter()) {
+                    assert!(
+                        same(x.rotation.as_slice(), y.rotation.as_slice())
+                            && same(x.translation.as_slice(), y.translation.as_slice()),
+                        "fk (fast {fast}), case {case}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -9,12 +9,22 @@ use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3};
 /// Modified DH (panda.md): `world_from_link_i = world_from_link_{i-1} · RotX(alpha) · TransX(a)
 /// · RotZ(q_i) · TransZ(d)`; then flange, hand and TCP as fixed transforms of link 7.
 pub fn fk(model: &Model, data: &mut Data, q: &JointVector) {
+    avx2_dispatch!(fk_libm(model: &Model, data: &mut Data, q: &JointVector) -> ())
+}
+
+#[inline(always)]
+pub(super) fn fk_libm(model: &Model, data: &mut Data, q: &JointVector) {
     fk_with(model, data, q, f64::sin_cos)
 }
 
 /// [`fk`] with [`crate::trig::sin_cos`] instead of libm's: within a few units of 2⁻⁵³ of [`fk`]
 /// (tested), not bit-identical, so the recorder keeps [`fk`].
 pub fn fk_fast(model: &Model, data: &mut Data, q: &JointVector) {
+    avx2_dispatch!(fk_trig(model: &Model, data: &mut Data, q: &JointVector) -> ())
+}
+
+#[inline(always)]
+pub(super) fn fk_trig(model: &Model, data: &mut Data, q: &JointVector) {
     fk_with(model, data, q, crate::trig::sin_cos)
 }
 

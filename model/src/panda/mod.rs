@@ -17,6 +17,30 @@
 //!
 //! The base frame is the robot's `panda_link0`: z up, gravity 9.81 m/s² along -z.
 
+/// The body of a function that runs `$imp` (an `#[inline(always)]` function of the same
+/// arguments) compiled for AVX2 when the CPU has it, else compiled for the x86-64 baseline
+/// (cargo's default target). Only the encoding changes (three-operand VEX instructions, wider
+/// registers for the compiler's packing of independent operations): the floating-point
+/// operations and their order are the same (Rust never fuses a multiply and an add, nor
+/// reassociates), so the results are bit-identical; the tests check it on random inputs, and
+/// `tests/golden.rs` byte for byte on the recorder's logs.
+macro_rules! avx2_dispatch {
+    ($imp:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2($($arg: $ty),*) -> $ret {
+                $imp($($arg),*)
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { avx2($($arg),*) };
+            }
+        }
+        $imp($($arg),*)
+    }};
+}
+
 mod dynamics;
 mod geometry;
 pub mod ik;
@@ -24,6 +48,7 @@ mod kinematics;
 
 pub use dynamics::{
     aba, coriolis, crba, crba_fast, forward_dynamics, friction, gravity, potential_energy, rnea,
+    rnea_fast,
 };
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, ik_from, IkOptions, IkResult, IkStatus, TcpKinematics};
