@@ -148,11 +148,14 @@ def cmd_render(work, crit_root, report_path):
       "`tests/pinocchio.rs` checks that both compute the same numbers to 1e-9.")
     w("- **Ours**: criterion medians (`cargo bench -p graspcue-model --bench panda`, the "
       "`shared/*` benchmarks; release profile, cargo's default x86-64 target, no "
-      "`-C target-cpu`).")
+      "`-C target-cpu`). The functions pick at run time an AVX2 build of the same code when "
+      "the CPU has it (`avx2_dispatch!` in `model/src/panda/mod.rs`: the same floating-point "
+      "operations in VEX encoding, bit-identical results); the binary runs on any x86-64.")
     w("- **Pinocchio**: `bench/pinocchio/bench.cpp`, header-only Pinocchio compiled by g++ -O3 "
-      "(`bench`, the x86-64 baseline like ours: the anchor of the ratios) and -O3 -march=native "
-      "(`bench-native`, for information). Each item: 41 repetitions of ≥ 20 ms sweeps over the "
-      "states after 3 warm-ups; the figure is the median over the repetitions of ns per call.")
+      "for the x86-64 baseline (`bench`: the anchor of the ratios, a binary as portable as ours) "
+      "and with -O3 -march=native (`bench-native`: AVX-512 and FMA contraction, for "
+      "information). Each item: 41 repetitions of ≥ 20 ms sweeps over the states after 3 "
+      "warm-ups; the figure is the median over the repetitions of ns per call.")
     w(f"- **Rounds.** The whole comparison ran {len(rounds)} times in a row (Pinocchio, ours, "
       "Pinocchio native per round); each side's figure is its minimum over the rounds (the "
       "machine is shared, so the least disturbed round is the best estimate for both).")
