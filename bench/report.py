@@ -140,7 +140,7 @@ def cmd_render(work, crit_root, report_path):
     w("")
     w("## Method")
     w("")
-    w(f"- **Same states, same work.** Both sides run on the {header['states']} seeded states of "
+    w(f"- **Same states, same work.** Both sides run on the {header['states']:,} seeded states of "
       "`model/benches/support/states.rs` (splitmix64, seed 13; the C++ generator is the same "
       f"line by line, its checksum `{header['states_checksum']}`), one call per state, cycling. "
       "Pinocchio loads `datasets/robots/panda.urdf` with the finger joints locked at half our "
@@ -156,7 +156,7 @@ def cmd_render(work, crit_root, report_path):
       "and with -O3 -march=native (`bench-native`: AVX-512 and FMA contraction, for "
       "information). Each item: 41 repetitions of ≥ 20 ms sweeps over the states after 3 "
       "warm-ups; the figure is the median over the repetitions of ns per call.")
-    w(f"- **Rounds.** The whole comparison ran {len(rounds)} times in a row (Pinocchio, ours, "
+    w(f"- **Rounds.** The comparison ran in {len(rounds)} round(s) in a row (Pinocchio, ours, "
       "Pinocchio native per round); each side's figure is its minimum over the rounds (the "
       "machine is shared, so the least disturbed round is the best estimate for both).")
     w("- Ratio = ours / Pinocchio (x86-64 build) from the same rounds. Below 1 we are faster.")
