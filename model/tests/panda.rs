@@ -324,6 +324,50 @@ fn friction_follows_gaz_model() {
     }
 }
 
+/// Gaz et al. 2019, Table I, as printed in `../shared/reference/panda.md` (phi1, phi2, phi3 per
+/// joint), typed in here independently of the model's own table.
+const GAZ_TABLE_I: [[f64; 3]; 7] = [
+    [0.54615, 5.1181, 0.039533],
+    [0.87224, 9.0657, 0.025882],
+    [0.64068, 10.136, -0.04607],
+    [1.2794, 5.5903, 0.036194],
+    [0.83904, 8.3469, 0.026226],
+    [0.30301, 17.133, -0.021047],
+    [0.56489, 10.336, 0.0035526],
+];
+
+#[test]
+fn friction_is_the_reference_formula_at_negative_positive_and_mixed_velocities() {
+    let model = Model::panda_with_hand();
+    // tau_f,j(dq) = phi1 / (1 + exp(-phi2 (dq + phi3))) - phi1 / (1 + exp(-phi2 phi3))
+    let reference = |j: usize, dq: f64| {
+        let [p1, p2, p3] = GAZ_TABLE_I[j];
+        p1 / (1.0 + (-p2 * (dq + p3)).exp()) - p1 / (1.0 + (-p2 * p3).exp())
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    for _ in 0..500 {
+        // Each joint its own velocity, of either sign, so a mix-up of joints or signs shows.
+        let qd = JointVector::from_fn(|_, _| rng.random_range(-2.5..2.5));
+        let tau = friction(&model, &qd);
+        for j in 0..NQ {
+            assert!(
+                (tau[j] - reference(j, qd[j])).abs() < 1e-12,
+                "joint {j} at {} rad/s: {} vs {}",
+                qd[j],
+                tau[j],
+                reference(j, qd[j])
+            );
+        }
+    }
+    // Friction opposes clear motion either way (the offsets phi3 are a few hundredths of a
+    // rad/s), so it is not an even function of the velocity.
+    let back = friction(&model, &JointVector::repeat(-0.5));
+    let forth = friction(&model, &JointVector::repeat(0.5));
+    for j in 0..NQ {
+        assert!(back[j] < 0.0 && forth[j] > 0.0, "joint {j}");
+    }
+}
+
 #[test]
 fn ik_round_trip_from_random_reachable_poses() {
     let model = Model::panda_with_hand();
