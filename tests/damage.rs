@@ -1,13 +1,15 @@
 //! Damaged logs: a trial log truncated at 120 random offsets and a grasp log with 1,000 random
 //! single-byte flips. The reader never panics, never invents a message (everything it returns
-//! is a message of the intact file, byte for byte), loses nothing it could not (the messages it
-//! returns grow with the truncation offset; the whole file gives everything), and reports the
-//! damage whenever something is missing. `dump`, `verify` and `info` on a truncated file exit
-//! without a panic.
+//! is a message of the intact file, byte for byte), loses nothing it could not (a truncated log
+//! gives back a prefix of the intact log's messages in log-time order, growing with the
+//! truncation offset, including the complete messages of the chunk the cut lands in; the whole
+//! file gives everything), and reports the damage whenever something is missing. `dump`,
+//! `verify` and `info` on a truncated file exit without a panic. (`log/tests/salvage.rs`
+//! checks message by message what a chunk cut short gives back.)
 
 mod common;
 use common::*;
-use graspcue_log::mcap_read::{read_bytes, LogContents};
+use graspcue_log::mcap_read::{read_bytes, DamageKind, LogContents};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeSet;
@@ -44,10 +46,19 @@ fn truncated_trial_logs_give_back_what_survived() {
     let mut offsets: Vec<usize> = (0..120).map(|_| rng.random_range(0..bytes.len())).collect();
     offsets.extend([0, 1, 7, 8, 9, bytes.len() - 1]);
     offsets.sort_unstable();
+    let ordered = keys(&whole);
     let mut last = 0;
+    let (mut inside_chunks, mut salvaged) = (0, 0u64);
     for off in offsets {
         let got = read_bytes(&bytes[..off]);
         check_subset(&all, &got, &format!("cut at {off}"));
+        // A prefix of the intact messages: nothing skipped before the cut.
+        let got_keys = keys(&got);
+        assert_eq!(
+            got_keys[..],
+            ordered[..got_keys.len()],
+            "cut at {off}: not a prefix of the intact messages"
+        );
         assert!(
             got.messages.len() >= last,
             "cut at {off}: {} messages, fewer than a shorter cut's {last}",
@@ -55,7 +66,27 @@ fn truncated_trial_logs_give_back_what_survived() {
         );
         last = got.messages.len();
         assert!(!got.damage.is_empty(), "cut at {off}: no damage reported");
+        for d in &got.damage.items {
+            if let DamageKind::Truncated {
+                opcode: 0x06,
+                salvaged: Some(s),
+                ..
+            } = &d.kind
+            {
+                inside_chunks += 1;
+                salvaged += s.messages;
+                assert!(
+                    d.to_string().contains("its CRC could not be checked"),
+                    "{d}"
+                );
+            }
+        }
     }
+    // Most random cuts land inside the big chunks of the ticks, and give back their start.
+    assert!(
+        inside_chunks > 60 && salvaged > 100 * inside_chunks as u64,
+        "{inside_chunks} cuts inside chunks salvaged {salvaged} messages"
+    );
     // A cut late in the data section keeps most of the log (every complete chunk before it).
     let late = read_bytes(&bytes[..bytes.len() * 9 / 10]);
     assert!(

@@ -119,6 +119,39 @@ pub(crate) fn raw_name(name: &'static str) -> &'static str {
     name.strip_prefix("r#").unwrap_or(name)
 }
 
+/// The field path being read or written: a fixed stack (no allocation per message; the
+/// message types nest at most a few levels, deeper segments are left out of error paths).
+#[derive(Debug, Clone, Copy)]
+struct Path {
+    segs: [Seg; MAX_DEPTH],
+    depth: usize,
+}
+
+const MAX_DEPTH: usize = 16;
+
+impl Path {
+    const fn new() -> Self {
+        Path {
+            segs: [Seg::Index(0); MAX_DEPTH],
+            depth: 0,
+        }
+    }
+    #[inline]
+    fn push(&mut self, seg: Seg) {
+        if self.depth < MAX_DEPTH {
+            self.segs[self.depth] = seg;
+        }
+        self.depth += 1;
+    }
+    #[inline]
+    fn pop(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
+    }
+    fn render(&self) -> String {
+        render_path(&self.segs[..self.depth.min(MAX_DEPTH)])
+    }
+}
+
 fn render_path(path: &[Seg]) -> String {
     let mut s = String::new();
     for seg in path {
@@ -147,7 +180,7 @@ fn render_path(path: &[Seg]) -> String {
 pub struct CdrWriter {
     buf: Vec<u8>,
     error: Option<CdrError>,
-    path: Vec<Seg>,
+    path: Path,
 }
 
 impl Default for CdrWriter {
@@ -169,7 +202,7 @@ impl CdrWriter {
         CdrWriter {
             buf,
             error: None,
-            path: Vec::new(),
+            path: Path::new(),
         }
     }
 
@@ -273,7 +306,7 @@ impl CdrWriter {
     fn fail(&mut self, kind: CdrErrorKind) {
         if self.error.is_none() {
             self.error = Some(CdrError {
-                field: render_path(&self.path),
+                field: self.path.render(),
                 offset: self.buf.len(),
                 kind,
             });
@@ -297,7 +330,7 @@ pub struct CdrReader<'a> {
     /// Absolute offset in `data` of the next byte.
     pos: usize,
     big_endian: bool,
-    path: Vec<Seg>,
+    path: Path,
 }
 
 macro_rules! read_prim {
@@ -339,7 +372,7 @@ impl<'a> CdrReader<'a> {
             data: payload,
             pos: HEADER_LEN,
             big_endian,
-            path: Vec::new(),
+            path: Path::new(),
         })
     }
 
@@ -361,7 +394,7 @@ impl<'a> CdrReader<'a> {
     /// An error of `kind` at the current position and field path.
     pub fn error(&self, kind: CdrErrorKind) -> CdrError {
         CdrError {
-            field: render_path(&self.path),
+            field: self.path.render(),
             offset: self.pos,
             kind,
         }
@@ -466,6 +499,27 @@ impl<'a> CdrReader<'a> {
         self.take(n)
     }
 
+    /// The bytes of `n > 0` consecutive primitives of `size` bytes (aligned to `size`), if the
+    /// payload holds them all; `None` (nothing consumed) otherwise.
+    #[inline]
+    fn bulk(&mut self, n: usize, size: usize) -> Option<&'a [u8]> {
+        if n == 0 {
+            return None;
+        }
+        let pad = if size > 1 {
+            (size - self.position() % size) % size
+        } else {
+            0
+        };
+        let len = n.checked_mul(size)?.checked_add(pad)?;
+        if len > self.remaining() {
+            return None;
+        }
+        let start = self.pos + pad;
+        self.pos += len;
+        Some(&self.data[start..self.pos])
+    }
+
     /// Runs `f` with `name` pushed on the field path, so errors inside name the field.
     pub fn field<T>(
         &mut self,
@@ -522,6 +576,18 @@ pub trait CdrCodec: Sized {
         }
         Ok(v)
     }
+
+    /// Reads the `N` elements of a fixed array. Overridden for primitives (no allocation).
+    fn read_array<const N: usize>(r: &mut CdrReader<'_>) -> Result<[Self; N], CdrError> {
+        let v = Self::read_vec(r, N)?;
+        let got = v.len();
+        v.try_into().map_err(|_| {
+            r.error(CdrErrorKind::UnexpectedEnd {
+                needed: N,
+                available: got,
+            })
+        })
+    }
 }
 
 macro_rules! prim_codec {
@@ -533,20 +599,104 @@ macro_rules! prim_codec {
             fn read_cdr(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
                 r.$r()
             }
+            fn read_array<const N: usize>(r: &mut CdrReader<'_>) -> Result<[Self; N], CdrError> {
+                if N > r.remaining() {
+                    return Err(r.error(CdrErrorKind::UnexpectedEnd {
+                        needed: N,
+                        available: r.remaining(),
+                    }));
+                }
+                let mut a = [<$t>::default(); N];
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = r.element(i, Self::read_cdr)?;
+                }
+                Ok(a)
+            }
         }
     };
 }
 
-prim_codec!(i8, write_i8, read_i8);
+/// Like `prim_codec!`, for numbers: a sequence that fits the payload is read in one go (the
+/// same values and, when it does not fit, the same error as element by element).
+macro_rules! number_codec {
+    ($t:ty, $w:ident, $r:ident) => {
+        impl CdrCodec for $t {
+            fn write_cdr(&self, w: &mut CdrWriter) {
+                w.$w(*self)
+            }
+            fn read_cdr(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+                r.$r()
+            }
+            fn read_vec(r: &mut CdrReader<'_>, n: usize) -> Result<Vec<Self>, CdrError> {
+                if n > r.remaining() {
+                    return Err(r.error(CdrErrorKind::UnexpectedEnd {
+                        needed: n,
+                        available: r.remaining(),
+                    }));
+                }
+                const SIZE: usize = std::mem::size_of::<$t>();
+                let big = r.big_endian;
+                if let Some(b) = r.bulk(n, SIZE) {
+                    return Ok(b
+                        .chunks_exact(SIZE)
+                        .map(|c| {
+                            let mut a = [0u8; SIZE];
+                            a.copy_from_slice(c);
+                            if big {
+                                <$t>::from_be_bytes(a)
+                            } else {
+                                <$t>::from_le_bytes(a)
+                            }
+                        })
+                        .collect());
+                }
+                let mut v = Vec::with_capacity(n.min(4096));
+                for i in 0..n {
+                    v.push(r.element(i, Self::read_cdr)?);
+                }
+                Ok(v)
+            }
+            fn read_array<const N: usize>(r: &mut CdrReader<'_>) -> Result<[Self; N], CdrError> {
+                if N > r.remaining() {
+                    return Err(r.error(CdrErrorKind::UnexpectedEnd {
+                        needed: N,
+                        available: r.remaining(),
+                    }));
+                }
+                const SIZE: usize = std::mem::size_of::<$t>();
+                let mut a = [<$t>::default(); N];
+                let big = r.big_endian;
+                if let Some(b) = r.bulk(N, SIZE) {
+                    for (x, c) in a.iter_mut().zip(b.chunks_exact(SIZE)) {
+                        let mut w = [0u8; SIZE];
+                        w.copy_from_slice(c);
+                        *x = if big {
+                            <$t>::from_be_bytes(w)
+                        } else {
+                            <$t>::from_le_bytes(w)
+                        };
+                    }
+                    return Ok(a);
+                }
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = r.element(i, Self::read_cdr)?;
+                }
+                Ok(a)
+            }
+        }
+    };
+}
+
 prim_codec!(bool, write_bool, read_bool);
-prim_codec!(u16, write_u16, read_u16);
-prim_codec!(i16, write_i16, read_i16);
-prim_codec!(u32, write_u32, read_u32);
-prim_codec!(i32, write_i32, read_i32);
-prim_codec!(u64, write_u64, read_u64);
-prim_codec!(i64, write_i64, read_i64);
-prim_codec!(f32, write_f32, read_f32);
-prim_codec!(f64, write_f64, read_f64);
+number_codec!(i8, write_i8, read_i8);
+number_codec!(u16, write_u16, read_u16);
+number_codec!(i16, write_i16, read_i16);
+number_codec!(u32, write_u32, read_u32);
+number_codec!(i32, write_i32, read_i32);
+number_codec!(u64, write_u64, read_u64);
+number_codec!(i64, write_i64, read_i64);
+number_codec!(f32, write_f32, read_f32);
+number_codec!(f64, write_f64, read_f64);
 
 impl CdrCodec for u8 {
     fn write_cdr(&self, w: &mut CdrWriter) {
@@ -560,6 +710,12 @@ impl CdrCodec for u8 {
     }
     fn read_vec(r: &mut CdrReader<'_>, n: usize) -> Result<Vec<Self>, CdrError> {
         Ok(r.read_raw(n)?.to_vec())
+    }
+    fn read_array<const N: usize>(r: &mut CdrReader<'_>) -> Result<[Self; N], CdrError> {
+        let b = r.read_raw(N)?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(b);
+        Ok(a)
     }
 }
 
@@ -588,14 +744,7 @@ impl<T: CdrCodec, const N: usize> CdrCodec for [T; N] {
         T::write_slice(self, w);
     }
     fn read_cdr(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let v = T::read_vec(r, N)?;
-        let got = v.len();
-        v.try_into().map_err(|_| {
-            r.error(CdrErrorKind::UnexpectedEnd {
-                needed: N,
-                available: got,
-            })
-        })
+        T::read_array::<N>(r)
     }
 }
 

@@ -25,33 +25,56 @@
 //!
 //! The header's `library` string is left out (it names the writing tool's version).
 
-use std::io::Write;
+use std::collections::BTreeMap;
+use std::io::{Cursor, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::{LogError, Result};
 use crate::fields::Fields;
-use crate::mcap_read::{read_bytes, read_file, read_from, DamageReport, LogContents};
+use crate::mcap_read::{
+    read_bytes, read_file, read_from, AttachmentRecord, ChannelInfo, DamageReport, LogContents,
+    LogReader, MetadataRecord, SchemaInfo,
+};
+use crate::msgs::Decoded;
 
 /// Something a log can be read from: a path, bytes in memory, a reader ([`FromReader`]), or
 /// already read contents.
-pub trait LogSource {
-    /// Reads the log (damage goes in the contents' report; errors are I/O errors only).
+pub trait LogSource: Sized {
+    /// Reads the log whole (damage goes in the contents' report; errors are I/O errors only).
     fn load(self) -> Result<LogContents>;
+
+    /// Writes its dump to `out`; a file is streamed (memory bounded by a chunk, not the file).
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        let contents = self.load()?;
+        dump_contents(&contents, out)?;
+        Ok(contents.damage)
+    }
 }
 
 impl LogSource for &Path {
     fn load(self) -> Result<LogContents> {
         read_file(self)
     }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        let mut r = LogReader::open(self)?;
+        dump_reader(&mut r, out)?;
+        Ok(r.index().damage.clone())
+    }
 }
 impl LogSource for &PathBuf {
     fn load(self) -> Result<LogContents> {
         read_file(self)
     }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        self.as_path().dump_into(out)
+    }
 }
 impl LogSource for PathBuf {
     fn load(self) -> Result<LogContents> {
         read_file(self)
+    }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        self.as_path().dump_into(out)
     }
 }
 impl LogSource for &str {
@@ -59,15 +82,26 @@ impl LogSource for &str {
     fn load(self) -> Result<LogContents> {
         read_file(self)
     }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        Path::new(self).dump_into(out)
+    }
 }
 impl LogSource for &[u8] {
     fn load(self) -> Result<LogContents> {
         Ok(read_bytes(self))
     }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        let mut r = LogReader::with_path(Cursor::new(self), Path::new("<memory>"))?;
+        dump_reader(&mut r, out)?;
+        Ok(r.index().damage.clone())
+    }
 }
 impl LogSource for &Vec<u8> {
     fn load(self) -> Result<LogContents> {
         Ok(read_bytes(self))
+    }
+    fn dump_into(self, out: &mut dyn Write) -> Result<DamageReport> {
+        self.as_slice().dump_into(out)
     }
 }
 impl LogSource for LogContents {
@@ -87,9 +121,7 @@ impl<R: std::io::Read> LogSource for FromReader<R> {
 
 /// Writes the canonical dump of `source` to `out` and returns the damage report.
 pub fn dump(source: impl LogSource, out: &mut impl Write) -> Result<DamageReport> {
-    let contents = source.load()?;
-    dump_contents(&contents, out)?;
-    Ok(contents.damage)
+    source.dump_into(out)
 }
 
 /// The canonical dump as a `String`, with the damage report.
@@ -126,21 +158,30 @@ pub fn fields_text<T: Fields + ?Sized>(value: &T) -> String {
     s
 }
 
-/// Writes the canonical dump of already read contents.
-pub fn dump_contents(contents: &LogContents, out: &mut impl Write) -> Result<()> {
-    let io = |source| LogError::Stream {
+fn io_err(source: std::io::Error) -> LogError {
+    LogError::Stream {
         action: "write dump",
         source,
-    };
-    writeln!(out, "# graspcue-log dump v1").map_err(io)?;
-    if let Some(p) = &contents.profile {
-        writeln!(out, "profile {p:?}").map_err(io)?;
     }
-    let mut channels: Vec<_> = contents.channels.values().collect();
+}
+
+/// The lines before the messages: profile, channels, metadata, attachments.
+fn write_head(
+    out: &mut dyn Write,
+    profile: &Option<String>,
+    schemas: &BTreeMap<u16, SchemaInfo>,
+    channels: &BTreeMap<u16, ChannelInfo>,
+    metadata: &[MetadataRecord],
+    attachments: &[AttachmentRecord],
+) -> Result<()> {
+    writeln!(out, "# graspcue-log dump v1").map_err(io_err)?;
+    if let Some(p) = profile {
+        writeln!(out, "profile {p:?}").map_err(io_err)?;
+    }
+    let mut channels: Vec<_> = channels.values().collect();
     channels.sort_by(|a, b| a.topic.cmp(&b.topic).then(a.id.cmp(&b.id)));
     for c in channels {
-        let ty = contents
-            .schemas
+        let ty = schemas
             .get(&c.schema_id)
             .map(|s| s.name.as_str())
             .unwrap_or("");
@@ -152,18 +193,17 @@ pub fn dump_contents(contents: &LogContents, out: &mut impl Write) -> Result<()>
             c.message_encoding,
             kv_map(&c.metadata)
         )
-        .map_err(io)?;
+        .map_err(io_err)?;
     }
-    let mut metadata: Vec<String> = contents
-        .metadata
+    let mut metadata: Vec<String> = metadata
         .iter()
         .map(|m| format!("metadata {}{}", m.name, kv_map(&m.entries)))
         .collect();
     metadata.sort();
     for m in metadata {
-        writeln!(out, "{m}").map_err(io)?;
+        writeln!(out, "{m}").map_err(io_err)?;
     }
-    let mut attachments: Vec<_> = contents.attachments.iter().collect();
+    let mut attachments: Vec<_> = attachments.iter().collect();
     attachments.sort_by(|a, b| {
         a.name
             .cmp(&b.name)
@@ -181,25 +221,85 @@ pub fn dump_contents(contents: &LogContents, out: &mut impl Write) -> Result<()>
             a.data.len(),
             crc32fast::hash(&a.data)
         )
-        .map_err(io)?;
-    }
-    for m in &contents.messages {
-        let topic = contents.topic_of(m);
-        let t = format_time(m.log_time);
-        match contents.decode(m) {
-            Ok(d) => writeln!(out, "{topic} {t}{}", fields_text(&d)).map_err(io)?,
-            Err(LogError::UnknownSchema { schema_name, .. }) => writeln!(
-                out,
-                "? {topic} {t} unknown schema {schema_name:?} size={} crc32={:08x}",
-                m.data.len(),
-                crc32fast::hash(&m.data)
-            )
-            .map_err(io)?,
-            Err(e) => writeln!(out, "! {topic} {t} decode error: {e}").map_err(io)?,
-        }
-    }
-    for d in &contents.damage.items {
-        writeln!(out, "damage {d}").map_err(io)?;
+        .map_err(io_err)?;
     }
     Ok(())
+}
+
+/// One message line.
+fn write_message(
+    out: &mut dyn Write,
+    topic: &str,
+    log_time: u64,
+    decoded: Result<Decoded>,
+    data: &[u8],
+) -> Result<()> {
+    let t = format_time(log_time);
+    match decoded {
+        Ok(d) => writeln!(out, "{topic} {t}{}", fields_text(&d)).map_err(io_err)?,
+        Err(LogError::UnknownSchema { schema_name, .. }) => writeln!(
+            out,
+            "? {topic} {t} unknown schema {schema_name:?} size={} crc32={:08x}",
+            data.len(),
+            crc32fast::hash(data)
+        )
+        .map_err(io_err)?,
+        Err(e) => writeln!(out, "! {topic} {t} decode error: {e}").map_err(io_err)?,
+    }
+    Ok(())
+}
+
+fn write_damage(out: &mut dyn Write, damage: &DamageReport) -> Result<()> {
+    for d in &damage.items {
+        writeln!(out, "damage {d}").map_err(io_err)?;
+    }
+    Ok(())
+}
+
+/// Writes the canonical dump of already read contents.
+pub fn dump_contents(contents: &LogContents, out: &mut dyn Write) -> Result<()> {
+    write_head(
+        out,
+        &contents.profile,
+        &contents.schemas,
+        &contents.channels,
+        &contents.metadata,
+        &contents.attachments,
+    )?;
+    for m in &contents.messages {
+        write_message(
+            out,
+            contents.topic_of(m),
+            m.log_time,
+            contents.decode(m),
+            &m.data,
+        )?;
+    }
+    write_damage(out, &contents.damage)
+}
+
+/// Writes the canonical dump of a log being read, streaming its messages (the same text as
+/// [`dump_contents`] of the same file read whole).
+pub fn dump_reader<R: Read + Seek>(reader: &mut LogReader<R>, out: &mut dyn Write) -> Result<()> {
+    let mut stream = reader.messages();
+    let index = stream.index();
+    write_head(
+        out,
+        &index.profile,
+        &index.schemas,
+        &index.channels,
+        &index.metadata,
+        &index.attachments,
+    )?;
+    while let Some(m) = stream.next_message() {
+        let m = m?;
+        write_message(
+            out,
+            index.topic(m.channel_id),
+            m.log_time,
+            index.decode(&m),
+            m.data,
+        )?;
+    }
+    write_damage(out, &index.damage)
 }

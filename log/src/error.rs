@@ -92,6 +92,17 @@ pub enum LogError {
         /// The problem.
         problem: String,
     },
+    /// A log changed between the reader's scan of it and a later read of the same bytes (a
+    /// chunk no longer decompresses to what it held, or the file got shorter).
+    #[error("{path}: the file changed while it was being read ({problem} at offset {offset})")]
+    ChangedWhileReading {
+        /// The file (`<memory>` or `<stream>` when it has no path).
+        path: PathBuf,
+        /// Where.
+        offset: u64,
+        /// What differs.
+        problem: String,
+    },
     /// The writer was used after it was finished or after an earlier error left it unusable.
     #[error("{path}: the writer is {state}")]
     WriterClosed {

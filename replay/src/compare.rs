@@ -24,10 +24,15 @@
 use crate::ReplayError;
 use graspcue_log::dump::format_time;
 use graspcue_log::fields::{field_list, FieldValue};
-use graspcue_log::mcap_read::{read_file, LogContents, LogMessage};
+use graspcue_log::mcap_read::{
+    decode_message, AttachmentRecord, ChannelInfo, DamageReport, LogContents, LogIndex, LogMessage,
+    LogReader, MessageRef, MessageStream, MetadataRecord, SchemaInfo,
+};
+use graspcue_log::msgs::Decoded;
 use graspcue_log::LogError;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fmt::Write as _;
+use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
 /// Default number of differences a report keeps.
@@ -348,18 +353,41 @@ fn schema_label(c: &TopicComparison) -> String {
     }
 }
 
-/// Reads both files and compares them. Fails only when a file cannot be read (the error names
-/// it) or the options are invalid.
+/// Reads both files and compares them, streaming their messages (memory bounded by a chunk of
+/// each and the messages one log has and the other has not yet reached). Fails only when a
+/// file cannot be read (the error names it) or the options are invalid.
 pub fn compare_files(
     a: &Path,
     b: &Path,
     options: &CompareOptions,
 ) -> Result<CompareReport, ReplayError> {
     check_options(options)?;
-    let read = |p: &Path| read_file(p).map_err(|e: LogError| ReplayError::Log(e.to_string()));
-    let la = read(a)?;
-    let lb = read(b)?;
-    compare_contents(a, &la, b, &lb, options)
+    let open = |p: &Path| LogReader::open(p).map_err(|e: LogError| ReplayError::Log(e.to_string()));
+    let mut ra = open(a)?;
+    let mut rb = open(b)?;
+    compare_readers(a, &mut ra, b, &mut rb, options)
+}
+
+/// Compares two logs being read (see [`compare_files`]).
+pub fn compare_readers<R1: Read + Seek, R2: Read + Seek>(
+    a_path: &Path,
+    a: &mut LogReader<R1>,
+    b_path: &Path,
+    b: &mut LogReader<R2>,
+    options: &CompareOptions,
+) -> Result<CompareReport, ReplayError> {
+    check_options(options)?;
+    // The indexes are small (no messages): copies let the streams borrow the readers.
+    let ia = a.index().clone();
+    let ib = b.index().clone();
+    let sa = Side::of_index(&ia);
+    let sb = Side::of_index(&ib);
+    let mut plan = Plan::new(&sa, &sb, options)?;
+    let streamed: Vec<&str> = plan.streamed();
+    let mut ma = Messages::Stream(a.messages_on(&streamed));
+    let mut mb = Messages::Stream(b.messages_on(&streamed));
+    plan.run(&sa, &mut ma, &sb, &mut mb)?;
+    Ok(plan.finish(a_path, &sa, b_path, &sb, options))
 }
 
 fn check_options(options: &CompareOptions) -> Result<(), ReplayError> {
@@ -376,48 +404,110 @@ fn check_options(options: &CompareOptions) -> Result<(), ReplayError> {
     Ok(())
 }
 
-/// One side's messages, grouped by topic, in log-time order.
+/// What one side is, besides its messages.
 struct Side<'a> {
-    log: &'a LogContents,
-    by_topic: BTreeMap<&'a str, Vec<&'a LogMessage>>,
-    schemas: BTreeMap<&'a str, BTreeSet<&'a str>>,
+    schemas: &'a BTreeMap<u16, SchemaInfo>,
+    channels: &'a BTreeMap<u16, ChannelInfo>,
+    metadata: &'a [MetadataRecord],
+    attachments: &'a [AttachmentRecord],
+    damage: &'a DamageReport,
+    /// Messages per topic (every topic of a channel, 0 when it has none).
+    counts: BTreeMap<&'a str, u64>,
+    schemas_of: BTreeMap<&'a str, BTreeSet<&'a str>>,
+    topic_of: HashMap<u16, &'a str>,
 }
 
 impl<'a> Side<'a> {
-    fn new(log: &'a LogContents) -> Self {
-        let mut by_topic: BTreeMap<&str, Vec<&LogMessage>> = BTreeMap::new();
-        let mut schemas: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
-        for c in log.channels.values() {
-            by_topic.entry(c.topic.as_str()).or_default();
-            schemas.entry(c.topic.as_str()).or_default().insert(
-                log.schemas
+    fn new(
+        schemas: &'a BTreeMap<u16, SchemaInfo>,
+        channels: &'a BTreeMap<u16, ChannelInfo>,
+        metadata: &'a [MetadataRecord],
+        attachments: &'a [AttachmentRecord],
+        damage: &'a DamageReport,
+        per_channel: &BTreeMap<u16, u64>,
+    ) -> Self {
+        let mut counts: BTreeMap<&str, u64> = BTreeMap::new();
+        let mut schemas_of: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
+        for c in channels.values() {
+            *counts.entry(c.topic.as_str()).or_default() +=
+                per_channel.get(&c.id).copied().unwrap_or(0);
+            schemas_of.entry(c.topic.as_str()).or_default().insert(
+                schemas
                     .get(&c.schema_id)
                     .map(|s| s.name.as_str())
                     .unwrap_or(""),
             );
         }
-        let topic_of: HashMap<u16, &str> = log
-            .channels
+        let topic_of = channels
             .values()
             .map(|c| (c.id, c.topic.as_str()))
             .collect();
-        for m in &log.messages {
-            if let Some(t) = topic_of.get(&m.channel_id) {
-                by_topic.entry(t).or_default().push(m);
-            }
-        }
         Side {
-            log,
-            by_topic,
             schemas,
+            channels,
+            metadata,
+            attachments,
+            damage,
+            counts,
+            schemas_of,
+            topic_of,
         }
     }
 
+    fn of_contents(log: &'a LogContents, per_channel: &BTreeMap<u16, u64>) -> Self {
+        Side::new(
+            &log.schemas,
+            &log.channels,
+            &log.metadata,
+            &log.attachments,
+            &log.damage,
+            per_channel,
+        )
+    }
+
+    fn of_index(index: &'a LogIndex) -> Self {
+        Side::new(
+            &index.schemas,
+            &index.channels,
+            &index.metadata,
+            &index.attachments,
+            &index.damage,
+            &index.channel_message_counts,
+        )
+    }
+
     fn schema_text(&self, topic: &str) -> String {
-        self.schemas
+        self.schemas_of
             .get(topic)
             .map(|s| s.iter().copied().collect::<Vec<_>>().join(","))
             .unwrap_or_default()
+    }
+
+    fn decode(&self, m: &MessageRef<'_>) -> Result<Decoded, LogError> {
+        decode_message(self.schemas, self.channels, m)
+    }
+}
+
+/// One side's messages in log-time order: read whole, or streamed.
+enum Messages<'a, R> {
+    Contents(std::slice::Iter<'a, LogMessage>),
+    Stream(MessageStream<'a, R>),
+}
+
+impl<R: Read + Seek> Messages<'_, R> {
+    fn next(&mut self) -> Option<Result<MessageRef<'_>, LogError>> {
+        match self {
+            Messages::Contents(it) => it.next().map(|m| {
+                Ok(MessageRef {
+                    channel_id: m.channel_id,
+                    sequence: m.sequence,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    data: &m.data,
+                })
+            }),
+            Messages::Stream(s) => s.next_message(),
+        }
     }
 }
 
@@ -441,6 +531,354 @@ impl Sink {
 
 const ABSENT: &str = "<absent>";
 
+/// A message waiting for its pair.
+struct Waiting {
+    log_time: u64,
+    channel_id: u16,
+    data: Vec<u8>,
+}
+
+/// One compared topic.
+struct TopicState {
+    comparison: TopicComparison,
+    /// Present in both logs.
+    both: bool,
+    /// Messages are compared pair by pair (present in both, same schemas).
+    paired: bool,
+    /// Differences kept for this topic.
+    kept: usize,
+    /// Messages seen per side.
+    seen: [u64; 2],
+    /// Messages of one side still waiting for the other's (only one side waits at a time).
+    waiting: VecDeque<Waiting>,
+    waiting_side: usize,
+    /// The first message one side has and the other has not (index `min(counts)`).
+    extra: Option<(usize, u64)>,
+}
+
+/// The comparison: whole-file differences first, then the messages of the compared topics.
+struct Plan<'o> {
+    options: &'o CompareOptions,
+    sink: Sink,
+    topics: BTreeMap<String, TopicState>,
+    max_err: f64,
+}
+
+impl<'o> Plan<'o> {
+    fn new(sa: &Side<'_>, sb: &Side<'_>, options: &'o CompareOptions) -> Result<Self, ReplayError> {
+        let mut sink = Sink {
+            max: options.max_differences,
+            count: 0,
+            file_level: Vec::new(),
+            messages: Vec::new(),
+        };
+        for (side, damage) in [("A", sa.damage), ("B", sb.damage)] {
+            if !damage.is_empty() {
+                let text = damage
+                    .items
+                    .iter()
+                    .map(|d| d.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                let (va, vb) = if side == "A" {
+                    (format!("damaged: {text}"), "-".to_owned())
+                } else {
+                    ("-".to_owned(), format!("damaged: {text}"))
+                };
+                sink.file(Difference {
+                    kind: DifferenceKind::Damage,
+                    topic: String::new(),
+                    log_time_nanos: None,
+                    path: "<damage>".into(),
+                    a: va,
+                    b: vb,
+                });
+            }
+        }
+        let all_topics: BTreeSet<&str> =
+            sa.counts.keys().chain(sb.counts.keys()).copied().collect();
+        let names: Vec<String> = match &options.topics {
+            Some(filter) => {
+                let unknown: Vec<String> = filter
+                    .iter()
+                    .filter(|t| !all_topics.contains(t.as_str()))
+                    .cloned()
+                    .collect();
+                if !unknown.is_empty() {
+                    return Err(ReplayError::BadTopicFilter(format!(
+                        "not a topic of either log: {}",
+                        unknown.join(", ")
+                    )));
+                }
+                filter.iter().cloned().collect()
+            }
+            None => all_topics.iter().map(|t| (*t).to_owned()).collect(),
+        };
+        let mut topics = BTreeMap::new();
+        for topic in names {
+            let na = sa.counts.get(topic.as_str()).copied();
+            let nb = sb.counts.get(topic.as_str()).copied();
+            let c = TopicComparison {
+                schema_a: sa.schema_text(&topic),
+                schema_b: sb.schema_text(&topic),
+                messages_a: na.unwrap_or(0),
+                messages_b: nb.unwrap_or(0),
+                compared: 0,
+                differing: 0,
+            };
+            let topic_diff = |path: &str, a: String, b: String| Difference {
+                kind: DifferenceKind::Topic,
+                topic: topic.clone(),
+                log_time_nanos: None,
+                path: path.to_owned(),
+                a,
+                b,
+            };
+            let both = na.is_some() && nb.is_some();
+            if !both {
+                let present = |p: bool| if p { "present" } else { ABSENT }.to_owned();
+                sink.file(topic_diff(
+                    "<topic>",
+                    present(na.is_some()),
+                    present(nb.is_some()),
+                ));
+            } else {
+                if c.schema_a != c.schema_b {
+                    sink.file(topic_diff(
+                        "<schema>",
+                        c.schema_a.clone(),
+                        c.schema_b.clone(),
+                    ));
+                    // Different types: their fields cannot be matched; only the counts are
+                    // compared.
+                }
+                if c.messages_a != c.messages_b {
+                    sink.file(topic_diff(
+                        "<message_count>",
+                        c.messages_a.to_string(),
+                        c.messages_b.to_string(),
+                    ));
+                }
+            }
+            let paired = both && c.schema_a == c.schema_b;
+            topics.insert(
+                topic,
+                TopicState {
+                    comparison: c,
+                    both,
+                    paired,
+                    kept: 0,
+                    seen: [0, 0],
+                    waiting: VecDeque::new(),
+                    waiting_side: 0,
+                    extra: None,
+                },
+            );
+        }
+        Ok(Plan {
+            options,
+            sink,
+            topics,
+            max_err: 0.0,
+        })
+    }
+
+    /// The topics whose messages are read.
+    fn streamed(&self) -> Vec<&str> {
+        self.topics
+            .iter()
+            .filter(|(_, t)| t.both)
+            .map(|(n, _)| n.as_str())
+            .collect()
+    }
+
+    /// Reads both sides' messages in step (the side behind in log time first), pairing the
+    /// i-th message of a topic in A with the i-th in B.
+    fn run<R1: Read + Seek, R2: Read + Seek>(
+        &mut self,
+        sa: &Side<'_>,
+        ma: &mut Messages<'_, R1>,
+        sb: &Side<'_>,
+        mb: &mut Messages<'_, R2>,
+    ) -> Result<(), ReplayError> {
+        let log_err = |e: LogError| ReplayError::Log(e.to_string());
+        let mut time = [0u64; 2];
+        let mut done = [false, false];
+        while !(done[0] && done[1]) {
+            let side = if done[1] || (!done[0] && time[0] <= time[1]) {
+                0
+            } else {
+                1
+            };
+            let m = if side == 0 { ma.next() } else { mb.next() };
+            let Some(m) = m else {
+                done[side] = true;
+                continue;
+            };
+            let m = m.map_err(log_err)?;
+            time[side] = m.log_time;
+            let (own, other) = if side == 0 { (sa, sb) } else { (sb, sa) };
+            self.message(side, own, other, &m);
+        }
+        Ok(())
+    }
+
+    fn message(&mut self, side: usize, own: &Side<'_>, other: &Side<'_>, m: &MessageRef<'_>) {
+        let Some(topic) = own.topic_of.get(&m.channel_id) else {
+            return;
+        };
+        let Some(t) = self.topics.get_mut(*topic) else {
+            return;
+        };
+        if !t.both {
+            return;
+        }
+        let index = t.seen[side];
+        t.seen[side] += 1;
+        let counts = [t.comparison.messages_a, t.comparison.messages_b];
+        let n = counts[0].min(counts[1]);
+        if index >= n {
+            // Beyond the other side's count: unmatched; the first one is named.
+            if index == n && t.extra.is_none() {
+                t.extra = Some((side, m.log_time));
+            }
+            return;
+        }
+        if !t.paired {
+            return;
+        }
+        if t.waiting.is_empty() || t.waiting_side == side {
+            t.waiting_side = side;
+            t.waiting.push_back(Waiting {
+                log_time: m.log_time,
+                channel_id: m.channel_id,
+                data: m.data.to_vec(),
+            });
+            return;
+        }
+        let Some(w) = t.waiting.pop_front() else {
+            return;
+        };
+        let waiting = MessageRef {
+            channel_id: w.channel_id,
+            sequence: 0,
+            log_time: w.log_time,
+            publish_time: 0,
+            data: &w.data,
+        };
+        let (x, y, sx, sy) = if side == 0 {
+            (m, &waiting, own, other)
+        } else {
+            (&waiting, m, other, own)
+        };
+        let mut found = Vec::new();
+        t.comparison.compared += 1;
+        compare_message(
+            sx,
+            x,
+            sy,
+            y,
+            self.options.tolerance,
+            &mut found,
+            &mut self.max_err,
+        );
+        if !found.is_empty() {
+            t.comparison.differing += 1;
+            for (path, va, vb) in found {
+                self.sink.count += 1;
+                if t.kept < self.sink.max {
+                    t.kept += 1;
+                    self.sink.messages.push(Difference {
+                        kind: DifferenceKind::Message,
+                        topic: (*topic).to_owned(),
+                        log_time_nanos: Some(x.log_time),
+                        path,
+                        a: va,
+                        b: vb,
+                    });
+                }
+            }
+        }
+    }
+
+    fn finish(
+        mut self,
+        a_path: &Path,
+        sa: &Side<'_>,
+        b_path: &Path,
+        sb: &Side<'_>,
+        options: &CompareOptions,
+    ) -> CompareReport {
+        let mut report = CompareReport {
+            a: a_path.to_path_buf(),
+            b: b_path.to_path_buf(),
+            tolerance: options.tolerance,
+            topic_filter: options.topics.as_ref().map(|t| t.iter().cloned().collect()),
+            topics: BTreeMap::new(),
+            metadata_compared: 0,
+            metadata_differing: 0,
+            attachments_compared: 0,
+            attachments_differing: 0,
+            max_float_error: 0.0,
+            difference_count: 0,
+            differences: Vec::new(),
+        };
+        for (topic, t) in std::mem::take(&mut self.topics) {
+            // The first message one side has and the other has not (the count difference says
+            // how many).
+            if let Some((side, log_time)) = t.extra {
+                let n = t.comparison.messages_a.min(t.comparison.messages_b);
+                let (a, b) = if side == 0 {
+                    (format!("message {n}"), ABSENT.to_owned())
+                } else {
+                    (ABSENT.to_owned(), format!("message {n}"))
+                };
+                self.sink.count += 1;
+                if t.kept < self.sink.max {
+                    self.sink.messages.push(Difference {
+                        kind: DifferenceKind::Message,
+                        topic: topic.clone(),
+                        log_time_nanos: Some(log_time),
+                        path: "<message>".into(),
+                        a,
+                        b,
+                    });
+                }
+            }
+            report.topics.insert(topic, t.comparison);
+        }
+        if options.topics.is_none() {
+            let (n, d) = compare_metadata(sa.metadata, sb.metadata, &mut self.sink);
+            report.metadata_compared = n;
+            report.metadata_differing = d;
+            let (n, d) = compare_attachments(sa.attachments, sb.attachments, &mut self.sink);
+            report.attachments_compared = n;
+            report.attachments_differing = d;
+        }
+        // Whole-file differences first, then messages by log time (stable: topic, field order).
+        let Sink {
+            count,
+            mut file_level,
+            mut messages,
+            ..
+        } = self.sink;
+        file_level.sort_by_key(|d| d.kind);
+        messages.sort_by(|x, y| {
+            x.log_time_nanos
+                .unwrap_or(0)
+                .cmp(&y.log_time_nanos.unwrap_or(0))
+                .then_with(|| x.topic.cmp(&y.topic))
+        });
+        let mut differences = file_level;
+        differences.extend(messages);
+        differences.truncate(options.max_differences);
+        report.differences = differences;
+        report.difference_count = count;
+        report.max_float_error = self.max_err;
+        report
+    }
+}
+
 /// Compares already read logs; `a_path` and `b_path` only label the report.
 pub fn compare_contents(
     a_path: &Path,
@@ -450,221 +888,23 @@ pub fn compare_contents(
     options: &CompareOptions,
 ) -> Result<CompareReport, ReplayError> {
     check_options(options)?;
-    let sa = Side::new(a);
-    let sb = Side::new(b);
-    let mut sink = Sink {
-        max: options.max_differences,
-        count: 0,
-        file_level: Vec::new(),
-        messages: Vec::new(),
-    };
-    for (side, log) in [("A", a), ("B", b)] {
-        if !log.damage.is_empty() {
-            let text = log
-                .damage
-                .items
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join("; ");
-            let (va, vb) = if side == "A" {
-                (format!("damaged: {text}"), "-".to_owned())
-            } else {
-                ("-".to_owned(), format!("damaged: {text}"))
-            };
-            sink.file(Difference {
-                kind: DifferenceKind::Damage,
-                topic: String::new(),
-                log_time_nanos: None,
-                path: "<damage>".into(),
-                a: va,
-                b: vb,
-            });
-        }
-    }
-    let all_topics: BTreeSet<&str> = sa
-        .by_topic
-        .keys()
-        .chain(sb.by_topic.keys())
-        .copied()
-        .collect();
-    let topics: Vec<&str> = match &options.topics {
-        Some(filter) => {
-            let unknown: Vec<String> = filter
-                .iter()
-                .filter(|t| !all_topics.contains(t.as_str()))
-                .cloned()
-                .collect();
-            if !unknown.is_empty() {
-                return Err(ReplayError::BadTopicFilter(format!(
-                    "not a topic of either log: {}",
-                    unknown.join(", ")
-                )));
-            }
-            filter.iter().map(String::as_str).collect()
-        }
-        None => all_topics.iter().copied().collect(),
-    };
-    let mut report = CompareReport {
-        a: a_path.to_path_buf(),
-        b: b_path.to_path_buf(),
-        tolerance: options.tolerance,
-        topic_filter: options.topics.as_ref().map(|t| t.iter().cloned().collect()),
-        topics: BTreeMap::new(),
-        metadata_compared: 0,
-        metadata_differing: 0,
-        attachments_compared: 0,
-        attachments_differing: 0,
-        max_float_error: 0.0,
-        difference_count: 0,
-        differences: Vec::new(),
-    };
-    let mut max_err = 0.0f64;
-    for topic in topics {
-        let c = compare_topic(topic, &sa, &sb, options, &mut sink, &mut max_err);
-        report.topics.insert(topic.to_owned(), c);
-    }
-    if options.topics.is_none() {
-        let (n, d) = compare_metadata(a, b, &mut sink);
-        report.metadata_compared = n;
-        report.metadata_differing = d;
-        let (n, d) = compare_attachments(a, b, &mut sink);
-        report.attachments_compared = n;
-        report.attachments_differing = d;
-    }
-    // Whole-file differences first, then messages by log time (stable: topic, field order).
-    let Sink {
-        count,
-        mut file_level,
-        mut messages,
-        ..
-    } = sink;
-    file_level.sort_by_key(|d| d.kind);
-    messages.sort_by(|x, y| {
-        x.log_time_nanos
-            .unwrap_or(0)
-            .cmp(&y.log_time_nanos.unwrap_or(0))
-            .then_with(|| x.topic.cmp(&y.topic))
-    });
-    let mut differences = file_level;
-    differences.extend(messages);
-    differences.truncate(options.max_differences);
-    report.differences = differences;
-    report.difference_count = count;
-    report.max_float_error = max_err;
-    Ok(report)
-}
-
-fn compare_topic(
-    topic: &str,
-    sa: &Side<'_>,
-    sb: &Side<'_>,
-    options: &CompareOptions,
-    sink: &mut Sink,
-    max_err: &mut f64,
-) -> TopicComparison {
-    let empty: Vec<&LogMessage> = Vec::new();
-    let ma = sa.by_topic.get(topic).unwrap_or(&empty);
-    let mb = sb.by_topic.get(topic).unwrap_or(&empty);
-    let mut c = TopicComparison {
-        schema_a: sa.schema_text(topic),
-        schema_b: sb.schema_text(topic),
-        messages_a: ma.len() as u64,
-        messages_b: mb.len() as u64,
-        compared: 0,
-        differing: 0,
-    };
-    let in_a = sa.by_topic.contains_key(topic);
-    let in_b = sb.by_topic.contains_key(topic);
-    let topic_diff = |path: &str, a: String, b: String| Difference {
-        kind: DifferenceKind::Topic,
-        topic: topic.to_owned(),
-        log_time_nanos: None,
-        path: path.to_owned(),
-        a,
-        b,
-    };
-    if !in_a || !in_b {
-        let present = |p: bool| if p { "present" } else { ABSENT }.to_owned();
-        sink.file(topic_diff("<topic>", present(in_a), present(in_b)));
-        return c;
-    }
-    if c.schema_a != c.schema_b {
-        sink.file(topic_diff(
-            "<schema>",
-            c.schema_a.clone(),
-            c.schema_b.clone(),
-        ));
-        // Different types: their fields cannot be matched; only the counts are compared.
-    }
-    if ma.len() != mb.len() {
-        sink.file(topic_diff(
-            "<message_count>",
-            ma.len().to_string(),
-            mb.len().to_string(),
-        ));
-    }
-    let mut kept = 0usize;
-    let mut push = |sink: &mut Sink, d: Difference| {
-        sink.count += 1;
-        if kept < sink.max {
-            kept += 1;
-            sink.messages.push(d);
-        }
-    };
-    if c.schema_a == c.schema_b {
-        let mut found = Vec::new();
-        for (x, y) in ma.iter().zip(mb.iter()) {
-            c.compared += 1;
-            found.clear();
-            compare_message(sa.log, x, sb.log, y, options.tolerance, &mut found, max_err);
-            if !found.is_empty() {
-                c.differing += 1;
-                for (path, va, vb) in found.drain(..) {
-                    push(
-                        sink,
-                        Difference {
-                            kind: DifferenceKind::Message,
-                            topic: topic.to_owned(),
-                            log_time_nanos: Some(x.log_time),
-                            path,
-                            a: va,
-                            b: vb,
-                        },
-                    );
-                }
+    let count = |log: &LogContents| {
+        let mut n: BTreeMap<u16, u64> = BTreeMap::new();
+        for m in &log.messages {
+            if log.channels.contains_key(&m.channel_id) {
+                *n.entry(m.channel_id).or_default() += 1;
             }
         }
-    }
-    // The first message one side has and the other has not (the count difference says how
-    // many).
-    let n = ma.len().min(mb.len());
-    if let Some(m) = ma.get(n) {
-        push(
-            sink,
-            Difference {
-                kind: DifferenceKind::Message,
-                topic: topic.to_owned(),
-                log_time_nanos: Some(m.log_time),
-                path: "<message>".into(),
-                a: format!("message {}", n),
-                b: ABSENT.into(),
-            },
-        );
-    } else if let Some(m) = mb.get(n) {
-        push(
-            sink,
-            Difference {
-                kind: DifferenceKind::Message,
-                topic: topic.to_owned(),
-                log_time_nanos: Some(m.log_time),
-                path: "<message>".into(),
-                a: ABSENT.into(),
-                b: format!("message {}", n),
-            },
-        );
-    }
-    c
+        n
+    };
+    let (ca, cb) = (count(a), count(b));
+    let sa = Side::of_contents(a, &ca);
+    let sb = Side::of_contents(b, &cb);
+    let mut plan = Plan::new(&sa, &sb, options)?;
+    let mut ma: Messages<'_, std::io::Empty> = Messages::Contents(a.messages.iter());
+    let mut mb: Messages<'_, std::io::Empty> = Messages::Contents(b.messages.iter());
+    plan.run(&sa, &mut ma, &sb, &mut mb)?;
+    Ok(plan.finish(a_path, &sa, b_path, &sb, options))
 }
 
 /// What one side's payload is, for comparison.
@@ -676,10 +916,10 @@ enum Content<'a> {
     Error(String),
 }
 
-fn content<'a>(log: &LogContents, m: &'a LogMessage) -> Content<'a> {
-    match log.decode(m) {
+fn content<'a>(side: &Side<'_>, m: &MessageRef<'a>) -> Content<'a> {
+    match side.decode(m) {
         Ok(d) => Content::Decoded(d),
-        Err(LogError::UnknownSchema { .. }) => Content::Raw(&m.data),
+        Err(LogError::UnknownSchema { .. }) => Content::Raw(m.data),
         Err(e) => Content::Error(e.to_string()),
     }
 }
@@ -690,10 +930,10 @@ fn bytes_text(b: &[u8]) -> String {
 
 /// Compares one message pair; pushes `(path, a, b)` for each difference.
 fn compare_message(
-    la: &LogContents,
-    a: &LogMessage,
-    lb: &LogContents,
-    b: &LogMessage,
+    la: &Side<'_>,
+    a: &MessageRef<'_>,
+    lb: &Side<'_>,
+    b: &MessageRef<'_>,
     tolerance: f64,
     out: &mut Vec<(String, String, String)>,
     max_err: &mut f64,
@@ -716,8 +956,8 @@ fn compare_message(
             out.push(("<payload>".into(), bytes_text(x), bytes_text(y)));
         }
         (x, y) => {
-            let show = |c: &Content<'_>, m: &LogMessage| match c {
-                Content::Decoded(_) => format!("decodes ({})", bytes_text(&m.data)),
+            let show = |c: &Content<'_>, m: &MessageRef<'_>| match c {
+                Content::Decoded(_) => format!("decodes ({})", bytes_text(m.data)),
                 Content::Raw(r) => bytes_text(r),
                 Content::Error(e) => format!("decode error: {e}"),
             };
@@ -863,9 +1103,9 @@ fn group_by_name<'a, T>(
     m
 }
 
-fn compare_metadata(a: &LogContents, b: &LogContents, sink: &mut Sink) -> (u64, u64) {
-    let ga = group_by_name(&a.metadata, |m| m.name.as_str());
-    let gb = group_by_name(&b.metadata, |m| m.name.as_str());
+fn compare_metadata(a: &[MetadataRecord], b: &[MetadataRecord], sink: &mut Sink) -> (u64, u64) {
+    let ga = group_by_name(a, |m| m.name.as_str());
+    let gb = group_by_name(b, |m| m.name.as_str());
     let names: BTreeSet<&str> = ga.keys().chain(gb.keys()).copied().collect();
     let (mut compared, mut differing) = (0u64, 0u64);
     let diff = |path: String, a: String, b: String| Difference {
@@ -909,9 +1149,13 @@ fn compare_metadata(a: &LogContents, b: &LogContents, sink: &mut Sink) -> (u64, 
     (compared, differing)
 }
 
-fn compare_attachments(a: &LogContents, b: &LogContents, sink: &mut Sink) -> (u64, u64) {
-    let ga = group_by_name(&a.attachments, |m| m.name.as_str());
-    let gb = group_by_name(&b.attachments, |m| m.name.as_str());
+fn compare_attachments(
+    a: &[AttachmentRecord],
+    b: &[AttachmentRecord],
+    sink: &mut Sink,
+) -> (u64, u64) {
+    let ga = group_by_name(a, |m| m.name.as_str());
+    let gb = group_by_name(b, |m| m.name.as_str());
     let names: BTreeSet<&str> = ga.keys().chain(gb.keys()).copied().collect();
     let (mut compared, mut differing) = (0u64, 0u64);
     let diff = |path: String, a: String, b: String| Difference {

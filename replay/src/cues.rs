@@ -7,7 +7,8 @@
 //! from it at the same log time. Replay rebuilds the guidance from the log (the pool's logged
 //! poses, scores and classes, each candidate's evaluation recomputed from the scenario), starts
 //! from an empty memory and runs the law over every `/cue` message in order, so a changed value
-//! shows at the tick where it was changed.
+//! shows at the tick where it was changed. [`CueChecker`] is fed one tick at a time (the
+//! messages of one log time), so a log of any length is checked in constant memory.
 //!
 //! Checks: `cue_raw`, `cue_shaped` (force N, torque N·m), `informative_torques`, `cue_scalars`
 //! (`f`, `alpha`, `d_e`, `d_u`), `cue_zone_target` (zone code and target index, exact), and for
@@ -15,17 +16,14 @@
 
 use crate::verify::Check;
 use crate::ReplayError;
-use graspcue_log::mcap_read::LogContents;
-use graspcue_log::msgs::{Cost, JointState};
+use graspcue_log::msgs::{Cost, Cue, JointState};
 use graspcue_log::scenario::Scenario;
-use graspcue_log::topics;
 use graspcue_log::trial_log::{distance_or_none, zone_code};
 use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
 use graspcue_model::teleop::cue::{
-    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, PolicyId,
+    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, Policy, PolicyId,
 };
 use graspcue_model::teleop::MasterKind;
-use std::collections::BTreeMap;
 use std::str::FromStr;
 
 /// Relative error with a floor of 1 (so values near zero compare absolutely); equal infinities
@@ -41,80 +39,109 @@ fn secs(t: u64) -> String {
     graspcue_log::dump::format_time(t)
 }
 
-/// Recompute every `/cue` (and HG-1's online `/cost`) of a trial log.
-pub(crate) fn check_cues(
-    model: &Model,
-    scenario: &Scenario,
-    log: &LogContents,
-    planned: &[PlannedGrasp],
-    policy: &str,
-    slave_states: &BTreeMap<u64, JointState>,
-    master_states: &BTreeMap<u64, JointState>,
-) -> Result<Vec<Check>, ReplayError> {
-    let id = PolicyId::from_str(policy)
-        .map_err(|e| ReplayError::Scenario(format!("policy {policy:?} in the metadata: {e}")))?;
-    let policy = scenario
-        .trial
-        .policy(id)
-        .ok_or_else(|| ReplayError::Scenario(format!("the scenario has no parameters for {id}")))?;
-    let guidance = Guidance::build(scenario.hg1_task(), planned);
-    // A `graspcue cues` log has no master: its cues were computed from the logged slave motion.
-    let offline = log
-        .metadata_named("graspcue")
-        .and_then(|m| m.entries.get("command"))
-        .is_some_and(|c| c == "cues");
-    let panda_master = !offline && matches!(scenario.trial.master, MasterKind::Panda { .. });
-    let states = if panda_master {
-        master_states
-    } else {
-        slave_states
-    };
-    let arm = if panda_master {
-        "/master/joint_states"
-    } else {
-        "/slave/joint_states"
-    };
-    let online: BTreeMap<u64, Cost> = log
-        .typed(&topics::COST)
-        .into_iter()
-        .filter_map(|(t, m)| m.ok().filter(|m| m.grasp_index == -1).map(|m| (t, m)))
-        .collect();
+/// Recomputes every `/cue` (and HG-1's online `/cost`) of a trial log, tick by tick.
+pub(crate) struct CueChecker<'m> {
+    model: &'m Model,
+    policy: Policy,
+    guidance: Guidance,
+    /// The input arm: the Panda master's joint states, or the slave's.
+    panda_master: bool,
+    arm: &'static str,
+    raw: Check,
+    shaped: Check,
+    torques: Check,
+    scalars: Check,
+    discrete: Check,
+    cost: Check,
+    any_online: bool,
+    data: Data,
+    cue_data: Data,
+    memory: CueMemory,
+}
 
-    let tol = 1e-9;
-    let mut raw = Check::new("cue_raw", tol);
-    let mut shaped = Check::new("cue_shaped", tol);
-    let mut torques = Check::new("informative_torques", tol);
-    let mut scalars = Check::new("cue_scalars", tol);
-    let mut discrete = Check::new("cue_zone_target", 0.0);
-    let mut cost = Check::new("cost_online", tol);
-    let mut data = Data::new(model);
-    let mut cue_data = Data::new(model);
-    let mut memory = CueMemory::default();
-    for (t, m) in log.typed(&topics::CUE) {
-        let Ok(m) = m else { continue };
-        let Some(js) = states
-            .get(&t)
-            .filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7)
-        else {
-            discrete.compare(f64::INFINITY, || {
+impl<'m> CueChecker<'m> {
+    /// `offline`: a `graspcue cues` log (no master: its cues were computed from the logged
+    /// slave motion).
+    pub(crate) fn new(
+        model: &'m Model,
+        scenario: &Scenario,
+        planned: &[PlannedGrasp],
+        policy: &str,
+        offline: bool,
+    ) -> Result<Self, ReplayError> {
+        let id = PolicyId::from_str(policy).map_err(|e| {
+            ReplayError::Scenario(format!("policy {policy:?} in the metadata: {e}"))
+        })?;
+        let policy = scenario.trial.policy(id).ok_or_else(|| {
+            ReplayError::Scenario(format!("the scenario has no parameters for {id}"))
+        })?;
+        let guidance = Guidance::build(scenario.hg1_task(), planned);
+        let panda_master = !offline && matches!(scenario.trial.master, MasterKind::Panda { .. });
+        let tol = 1e-9;
+        Ok(CueChecker {
+            model,
+            policy,
+            guidance,
+            panda_master,
+            arm: if panda_master {
+                "/master/joint_states"
+            } else {
+                "/slave/joint_states"
+            },
+            raw: Check::new("cue_raw", tol),
+            shaped: Check::new("cue_shaped", tol),
+            torques: Check::new("informative_torques", tol),
+            scalars: Check::new("cue_scalars", tol),
+            discrete: Check::new("cue_zone_target", 0.0),
+            cost: Check::new("cost_online", tol),
+            any_online: false,
+            data: Data::new(model),
+            cue_data: Data::new(model),
+            memory: CueMemory::default(),
+        })
+    }
+
+    /// Whether the cues are recomputed from the master's joint states (else the slave's).
+    pub(crate) fn uses_master(&self) -> bool {
+        self.panda_master
+    }
+
+    /// An online `/cost` (HG-1 update, `grasp_index = -1`) was logged somewhere.
+    pub(crate) fn saw_online_cost(&mut self) {
+        self.any_online = true;
+    }
+
+    /// One `/cue` at log time `t`, with the input arm's joint state and HG-1's online `/cost`
+    /// logged at the same time (the last of each).
+    pub(crate) fn cue(
+        &mut self,
+        t: u64,
+        m: &Cue,
+        state: Option<&JointState>,
+        online: Option<&Cost>,
+    ) {
+        let Some(js) = state.filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7) else {
+            let arm = self.arm;
+            self.discrete.compare(f64::INFINITY, || {
                 format!(
                     "/cue at {}: no {arm} at the same log time to recompute it from",
                     secs(t)
                 )
             });
-            continue;
+            return;
         };
+        let model = self.model;
         let q = JointVector::from_column_slice(&js.position[..7]);
         let qd = JointVector::from_column_slice(&js.velocity[..7]);
-        fk(model, &mut data, &q);
-        let hand = tcp_pose(&data);
-        let jac = frame_jacobian(&data, FrameId::Tcp);
+        fk(model, &mut self.data, &q);
+        let hand = tcp_pose(&self.data);
+        let jac = frame_jacobian(&self.data, FrameId::Tcp);
         let cue = compute_cue(
             model,
-            &mut cue_data,
-            &policy,
-            &guidance,
-            &mut memory,
+            &mut self.cue_data,
+            &self.policy,
+            &self.guidance,
+            &mut self.memory,
             &CueInput {
                 q: &q,
                 qd: &qd,
@@ -131,17 +158,17 @@ pub(crate) fn check_cues(
             }
         };
         for k in 0..6 {
-            raw.compare(
+            self.raw.compare(
                 rel(m.cue_raw[k], cue.raw_wrench[k]),
                 mismatch(format!("cue_raw[{k}]"), m.cue_raw[k], cue.raw_wrench[k]),
             );
-            shaped.compare(
+            self.shaped.compare(
                 rel(m.cue_shaped[k], cue.wrench[k]),
                 mismatch(format!("cue_shaped[{k}]"), m.cue_shaped[k], cue.wrench[k]),
             );
         }
         for k in 0..7 {
-            torques.compare(
+            self.torques.compare(
                 rel(m.informative_torques_nm[k], cue.torques_nm[k]),
                 mismatch(
                     format!("informative_torques_nm[{k}]"),
@@ -156,21 +183,22 @@ pub(crate) fn check_cues(
             ("d_e_m", m.d_e_m, distance_or_none(cue.d_e_m)),
             ("d_u_m", m.d_u_m, distance_or_none(cue.d_u_m)),
         ] {
-            scalars.compare(
+            self.scalars.compare(
                 rel(logged, recomputed),
                 mismatch(name.into(), logged, recomputed),
             );
         }
         let zone = zone_code(cue.zone);
-        discrete.compare(if zone == m.zone { 0.0 } else { 1.0 }, || {
-            format!(
-                "/cue at {}: zone logged {} recomputed {zone}",
-                secs(t),
-                m.zone
-            )
-        });
+        self.discrete
+            .compare(if zone == m.zone { 0.0 } else { 1.0 }, || {
+                format!(
+                    "/cue at {}: zone logged {} recomputed {zone}",
+                    secs(t),
+                    m.zone
+                )
+            });
         let target = cue.target.map_or(-1, |i| i as i64);
-        discrete.compare(
+        self.discrete.compare(
             if target == m.target_grasp as i64 {
                 0.0
             } else {
@@ -185,12 +213,12 @@ pub(crate) fn check_cues(
             },
         );
         if let Some((h, g_object, g_base)) = &cue.cost {
-            match online.get(&t) {
-                None => cost.compare(f64::INFINITY, || {
+            match online {
+                None => self.cost.compare(f64::INFINITY, || {
                     format!("/cost at {}: the update (H {h}) is not logged", secs(t))
                 }),
                 Some(c) => {
-                    cost.compare(rel(c.cost_h, *h), || {
+                    self.cost.compare(rel(c.cost_h, *h), || {
                         format!(
                             "/cost at {}: cost_h logged {} recomputed {h}",
                             secs(t),
@@ -198,15 +226,16 @@ pub(crate) fn check_cues(
                         )
                     });
                     for k in 0..6 {
-                        cost.compare(rel(c.gradient_object[k], g_object[k]), || {
-                            format!(
-                                "/cost at {}: gradient_object[{k}] logged {} recomputed {}",
-                                secs(t),
-                                c.gradient_object[k],
-                                g_object[k]
-                            )
-                        });
-                        cost.compare(rel(c.gradient_base[k], g_base[k]), || {
+                        self.cost
+                            .compare(rel(c.gradient_object[k], g_object[k]), || {
+                                format!(
+                                    "/cost at {}: gradient_object[{k}] logged {} recomputed {}",
+                                    secs(t),
+                                    c.gradient_object[k],
+                                    g_object[k]
+                                )
+                            });
+                        self.cost.compare(rel(c.gradient_base[k], g_base[k]), || {
                             format!(
                                 "/cost at {}: gradient_base[{k}] logged {} recomputed {}",
                                 secs(t),
@@ -219,9 +248,19 @@ pub(crate) fn check_cues(
             }
         }
     }
-    let mut out = vec![raw, shaped, torques, scalars, discrete];
-    if cost.count > 0 || !online.is_empty() {
-        out.push(cost);
+
+    /// The checks, in report order.
+    pub(crate) fn finish(self) -> Vec<Check> {
+        let mut out = vec![
+            self.raw,
+            self.shaped,
+            self.torques,
+            self.scalars,
+            self.discrete,
+        ];
+        if self.cost.count > 0 || self.any_online {
+            out.push(self.cost);
+        }
+        out
     }
-    Ok(out)
 }

@@ -8,9 +8,13 @@
 
 use crate::ReplayError;
 use graspcue_log::dump::format_time;
-use graspcue_log::mcap_read::{op, read_bytes, LogContents, MAGIC};
+use graspcue_log::mcap_read::{
+    op, AttachmentRecord, ChannelInfo, LogContents, LogIndex, LogReader, MetadataRecord,
+    SchemaInfo, Statistics, MAGIC,
+};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Metadata values longer than this (in characters) are shortened.
@@ -88,26 +92,90 @@ pub struct Info {
     pub damage: Vec<String>,
 }
 
-/// Reads `path` and describes it. Fails only when the file cannot be read.
+/// Reads `path` and describes it. Fails only when the file cannot be read. Only the scan of the
+/// file runs (no message is read twice): memory is bounded by one chunk, not the file.
 pub fn info(path: &Path) -> Result<Info, ReplayError> {
-    let bytes = std::fs::read(path)
+    let reader = LogReader::open(path).map_err(|e| ReplayError::Log(e.to_string()))?;
+    let compression = std::fs::File::open(path)
+        .and_then(chunk_compressions_of)
         .map_err(|e| ReplayError::Log(format!("{}: read: {e}", path.display())))?;
-    let contents = read_bytes(&bytes);
-    Ok(info_of(path, &contents, &chunk_compressions(&bytes)))
+    Ok(info_of_index(path, reader.index(), &compression))
 }
 
 /// Describes already read contents; `compression` as from [`chunk_compressions`].
 pub fn info_of(path: &Path, log: &LogContents, compression: &BTreeMap<String, u64>) -> Info {
-    let start_nanos = log.messages.iter().map(|m| m.log_time).min();
-    let end_nanos = log.messages.iter().map(|m| m.log_time).max();
-    let duration_secs = match (start_nanos, end_nanos) {
-        (Some(s), Some(e)) => (e - s) as f64 * 1e-9,
-        _ => 0.0,
-    };
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
     for m in &log.messages {
         *counts.entry(m.channel_id).or_default() += 1;
     }
+    describe(
+        path,
+        Parts {
+            profile: &log.profile,
+            library: &log.library,
+            schemas: &log.schemas,
+            channels: &log.channels,
+            metadata: &log.metadata,
+            attachments: &log.attachments,
+            statistics: &log.statistics,
+            chunks_ok: log.chunks_ok,
+            damage: &log.damage,
+            start_nanos: log.messages.iter().map(|m| m.log_time).min(),
+            end_nanos: log.messages.iter().map(|m| m.log_time).max(),
+            message_count: log.messages.len() as u64,
+            counts: &counts,
+        },
+        compression,
+    )
+}
+
+/// Describes a scanned log; `compression` as from [`chunk_compressions`].
+pub fn info_of_index(path: &Path, log: &LogIndex, compression: &BTreeMap<String, u64>) -> Info {
+    describe(
+        path,
+        Parts {
+            profile: &log.profile,
+            library: &log.library,
+            schemas: &log.schemas,
+            channels: &log.channels,
+            metadata: &log.metadata,
+            attachments: &log.attachments,
+            statistics: &log.statistics,
+            chunks_ok: log.chunks_ok,
+            damage: &log.damage,
+            start_nanos: log.message_start_time,
+            end_nanos: log.message_end_time,
+            message_count: log.message_count,
+            counts: &log.channel_message_counts,
+        },
+        compression,
+    )
+}
+
+/// What `info` shows of a log, however it was read.
+struct Parts<'a> {
+    profile: &'a Option<String>,
+    library: &'a Option<String>,
+    schemas: &'a BTreeMap<u16, SchemaInfo>,
+    channels: &'a BTreeMap<u16, ChannelInfo>,
+    metadata: &'a [MetadataRecord],
+    attachments: &'a [AttachmentRecord],
+    statistics: &'a Option<Statistics>,
+    chunks_ok: u64,
+    damage: &'a graspcue_log::mcap_read::DamageReport,
+    start_nanos: Option<u64>,
+    end_nanos: Option<u64>,
+    message_count: u64,
+    counts: &'a BTreeMap<u16, u64>,
+}
+
+fn describe(path: &Path, log: Parts<'_>, compression: &BTreeMap<String, u64>) -> Info {
+    let (start_nanos, end_nanos) = (log.start_nanos, log.end_nanos);
+    let duration_secs = match (start_nanos, end_nanos) {
+        (Some(s), Some(e)) => (e - s) as f64 * 1e-9,
+        _ => 0.0,
+    };
+    let counts = log.counts;
     struct Acc<'a> {
         schemas: BTreeSet<&'a str>,
         encodings: BTreeSet<&'a str>,
@@ -170,7 +238,7 @@ pub fn info_of(path: &Path, log: &LogContents, compression: &BTreeMap<String, u6
         start_nanos,
         end_nanos,
         duration_secs,
-        message_count: log.messages.len() as u64,
+        message_count: log.message_count,
         topics,
         metadata,
         attachments,
@@ -203,24 +271,41 @@ fn shorten(v: &str) -> MetadataValue {
 /// of the data section, walking records from the start magic until a record that does not fit
 /// the file or the footer. (The robust reader keeps records, not chunk headers.)
 pub fn chunk_compressions(data: &[u8]) -> BTreeMap<String, u64> {
+    chunk_compressions_of(std::io::Cursor::new(data)).unwrap_or_default()
+}
+
+/// [`chunk_compressions`] of a file, reading only record headers (seeking past bodies).
+pub fn chunk_compressions_of(mut r: impl Read + Seek) -> std::io::Result<BTreeMap<String, u64>> {
     let mut out = BTreeMap::new();
-    if data.len() < MAGIC.len() || data[..MAGIC.len()] != MAGIC[..] {
-        return out;
+    let len = r.seek(SeekFrom::End(0))?;
+    let mut magic = [0u8; 8];
+    if len < MAGIC.len() as u64 {
+        return Ok(out);
     }
-    let mut pos = MAGIC.len();
-    while let Some(h) = data.get(pos..pos + 9) {
+    r.seek(SeekFrom::Start(0))?;
+    r.read_exact(&mut magic)?;
+    if magic != *MAGIC {
+        return Ok(out);
+    }
+    let mut pos = MAGIC.len() as u64;
+    while pos + 9 <= len {
+        let mut h = [0u8; 9];
+        r.seek(SeekFrom::Start(pos))?;
+        r.read_exact(&mut h)?;
         let opcode = h[0];
-        let mut len = [0u8; 8];
-        len.copy_from_slice(&h[1..9]);
-        let len = u64::from_le_bytes(len);
-        let left = (data.len() - pos - 9) as u64;
-        if len > left || opcode == op::FOOTER {
+        let mut l = [0u8; 8];
+        l.copy_from_slice(&h[1..9]);
+        let rlen = u64::from_le_bytes(l);
+        let left = len - pos - 9;
+        if rlen > left || opcode == op::FOOTER {
             break;
         }
-        let body = &data[pos + 9..pos + 9 + len as usize];
         if opcode == op::CHUNK {
             // message_start_time u64, message_end_time u64, uncompressed_size u64,
             // uncompressed_crc u32, then compression as u32 length + UTF-8.
+            let mut head = vec![0u8; rlen.min(32 + 256) as usize];
+            r.read_exact(&mut head)?;
+            let body = &head[..];
             let name = body.get(28..32).and_then(|n| {
                 let n = u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as usize;
                 body.get(32..32usize.checked_add(n)?)
@@ -231,9 +316,9 @@ pub fn chunk_compressions(data: &[u8]) -> BTreeMap<String, u64> {
                 *out.entry(name.to_owned()).or_insert(0) += 1;
             }
         }
-        pos += 9 + len as usize;
+        pos += 9 + rlen;
     }
-    out
+    Ok(out)
 }
 
 impl TopicInfo {

@@ -15,11 +15,19 @@
 //! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag;
 //! - `class`: the median-H classes of seed 000 §II.C, from the logged costs (unreachable
 //!   paths count as infinite cost).
+//!
+//! The log is streamed ([`LogReader`]): the header topics (URDF, cloud, ranking; the first
+//! chunks) are read first, then every message once, in log-time order, a log time at a time
+//! (the joint states, `/tf`, `/cue` and `/cost` of one tick), so memory does not grow with the
+//! length of the log.
 
 use crate::ReplayError;
 use graspcue_log::grasp_report::robot_transforms;
-use graspcue_log::mcap_read::{read_file, LogContents};
-use graspcue_log::msgs::{GraspCandidate as CandidateMsg, JointState, Pose};
+use graspcue_log::mcap_read::{LogIndex, LogReader, MessageRef};
+use graspcue_log::msgs::{
+    Cost, Cue, Decoded, GraspCandidate as CandidateMsg, GraspRanking, JointState, PointCloud2,
+    Pose, RosMessage, StringMsg, TFMessage,
+};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{MASTER_FRAME_PREFIX, OBJECT_FRAME_PREFIX, TARGET_FRAME};
@@ -178,7 +186,7 @@ fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
     (a.translation.vector - b.translation.vector).norm() + a.rotation.angle_to(&b.rotation)
 }
 
-fn scenario_of(path: &Path, log: &LogContents) -> Result<(Scenario, u64), ReplayError> {
+fn scenario_of(path: &Path, log: &LogIndex) -> Result<(Scenario, u64), ReplayError> {
     let meta = log
         .metadata_named("scenario")
         .ok_or_else(|| ReplayError::Missing {
@@ -210,133 +218,77 @@ fn scenario_of(path: &Path, log: &LogContents) -> Result<(Scenario, u64), Replay
     Ok((scenario, seed))
 }
 
-/// Verify a grasp log.
-pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
-    let log = read_file(path).map_err(|e| ReplayError::Log(e.to_string()))?;
-    let damage = if log.damage.is_empty() {
-        String::new()
-    } else {
-        log.damage.to_string()
-    };
-    if log.metadata_named("graspcue").is_none() && log.metadata_named("scenario").is_none() {
-        // Another recorder's log: check what can be checked without a scenario.
-        return Ok(crate::foreign::verify_foreign(path, &log, damage));
-    }
-    let (scenario, seed) = scenario_of(path, &log).map_err(|e| match (&e, damage.is_empty()) {
-        (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
-            path: path.clone(),
-            what: format!("{what} (the file is damaged: {damage})"),
-        },
-        _ => e,
-    })?;
-    let model = Model::panda_with_hand();
-    let mut data = Data::new(&model);
-    let mut checks = Vec::new();
+fn log_err(e: graspcue_log::LogError) -> ReplayError {
+    ReplayError::Log(e.to_string())
+}
 
-    let mut decode = Check::new("decode", 0.0);
-    let (_, errors) = log.decode_all();
-    decode.count = log.messages.len();
-    if let Some(e) = errors.first() {
-        decode.max_error = errors.len() as f64;
-        decode.first_mismatch = Some(e.to_string());
-    }
-    checks.push(decode);
-
-    let mut urdf = Check::new("robot_description", 0.0);
-    for (_, m) in log.typed(&topics::ROBOT_DESCRIPTION) {
-        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
-        let same = m.data == graspcue_log::urdf::panda_urdf(&model);
-        urdf.compare(if same { 0.0 } else { 1.0 }, || {
-            "the URDF differs from this model's".into()
-        });
-    }
-    checks.push(urdf);
-
-    let mut tf = Check::new("robot_tf", 1e-12);
-    // A trial log carries joint states: every /tf is checked against the FK of the joint
-    // states at the same time (slave frames by their URDF names, the Panda master's under
-    // `master/`). A grasp log has none: its /tf is the start configuration.
-    let slave_states: BTreeMap<u64, JointState> = log
-        .typed(&topics::SLAVE_JOINT_STATES)
-        .into_iter()
-        .filter_map(|(t, m)| m.ok().map(|m| (t, m)))
-        .collect();
-    let master_states: BTreeMap<u64, JointState> = log
-        .typed(&topics::MASTER_JOINT_STATES)
-        .into_iter()
-        .filter_map(|(t, m)| m.ok().map(|m| (t, m)))
-        .collect();
-    let joints = |m: &JointState| -> Option<(JointVector, f64)> {
-        (m.position.len() >= 7).then(|| {
-            let q = JointVector::from_column_slice(&m.position[..7]);
-            let opening = if m.position.len() >= 9 {
-                m.position[7] + m.position[8]
-            } else {
-                model.finger_opening_m
-            };
-            (q, opening)
-        })
-    };
-    let start = robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0);
-    for (time, m) in log.typed(&topics::TF) {
-        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
-        let slave_expect = match slave_states.get(&time) {
-            Some(js) => joints(js).map(|(q, o)| robot_transforms(&model, &q, o, time)),
-            None if slave_states.is_empty() => Some(start.clone()),
-            None => None,
-        };
-        // The master is not logged while it stands still (post-grasp): its last state holds.
-        let master_expect = master_states
-            .range(..=time)
-            .next_back()
-            .map(|(_, js)| js)
-            .and_then(joints)
-            .map(|(q, _)| {
-                let opening = slave_states
-                    .get(&time)
-                    .and_then(joints)
-                    .map(|(_, o)| o)
-                    .unwrap_or(model.finger_opening_m);
-                robot_transforms(&model, &q, opening, time)
-            });
-        for t in &m.transforms {
-            let (expect, child) = match t.child_frame_id.strip_prefix(MASTER_FRAME_PREFIX) {
-                Some(child) => (master_expect.as_ref(), child),
-                None => (slave_expect.as_ref(), t.child_frame_id.as_str()),
-            };
-            if t.child_frame_id.starts_with(OBJECT_FRAME_PREFIX) || t.child_frame_id == TARGET_FRAME
-            {
-                continue;
-            }
-            let want = expect.and_then(|e| e.transforms.iter().find(|w| w.child_frame_id == child));
-            let err = match want {
-                Some(w) => {
-                    let a = &t.transform;
-                    let b = &w.transform;
-                    ((a.translation.x - b.translation.x).abs()
-                        + (a.translation.y - b.translation.y).abs()
-                        + (a.translation.z - b.translation.z).abs())
-                    .max(
-                        (a.rotation.x - b.rotation.x).abs()
-                            + (a.rotation.y - b.rotation.y).abs()
-                            + (a.rotation.z - b.rotation.z).abs()
-                            + (a.rotation.w - b.rotation.w).abs(),
-                    )
-                }
-                None => f64::INFINITY,
-            };
-            tf.compare(err, || {
-                format!(
-                    "/tf at {}: frame {}",
-                    graspcue_log::dump::format_time(time),
-                    t.child_frame_id
-                )
-            });
+/// A message decoded as `M`: the schema decode already done when it gave an `M` (our logs), else
+/// a decode as `M` whatever the schema says (what reading a topic as `M` does).
+fn typed<M: RosMessage>(
+    index: &LogIndex,
+    m: &MessageRef<'_>,
+    decoded: &mut Option<Decoded>,
+    pick: fn(Decoded) -> Result<M, Decoded>,
+) -> graspcue_log::Result<M> {
+    if let Some(d) = decoded.take() {
+        match pick(d) {
+            Ok(v) => return Ok(v),
+            Err(d) => *decoded = Some(d),
         }
     }
-    checks.push(tf);
+    index.decode_as::<M>(m)
+}
 
+/// The messages of one log time the tick checks need.
+#[derive(Default)]
+struct Tick {
+    time: u64,
+    slave: Option<JointState>,
+    master: Option<JointState>,
+    tf: Vec<TFMessage>,
+    cues: Vec<Cue>,
+    online: Option<Cost>,
+}
+
+/// Verify a grasp log.
+pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
+    let mut reader = LogReader::open(path).map_err(log_err)?;
+    let index = reader.index().clone();
+    let damage = if index.damage.is_empty() {
+        String::new()
+    } else {
+        index.damage.to_string()
+    };
+    if index.metadata_named("graspcue").is_none() && index.metadata_named("scenario").is_none() {
+        // Another recorder's log: check what can be checked without a scenario.
+        let log = reader.into_contents().map_err(log_err)?;
+        return Ok(crate::foreign::verify_foreign(path, &log, damage));
+    }
+    let (scenario, seed) =
+        scenario_of(path, &index).map_err(|e| match (&e, damage.is_empty()) {
+            (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
+                path: path.clone(),
+                what: format!("{what} (the file is damaged: {damage})"),
+            },
+            _ => e,
+        })?;
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+
+    // The header topics first: the URDF, the cloud and the pool (the guidance of the cues).
+    // A message that does not decode ends verify with an error; the first such error in the
+    // order of the checks is the one reported.
+    let mut urdf = Check::new("robot_description", 0.0);
     let mut cloud_check = Check::new("camera_cloud", 1e-6);
+    let mut pose_base = Check::new("pose_base", 1e-9);
+    let mut cost_h = Check::new("cost_h", 1e-9);
+    let mut collides = Check::new("collides", 0.0);
+    let mut reachable = Check::new("reachable", 0.0);
+    let mut class = Check::new("class", 0.0);
+    let mut reranked = Check::new("score_r_prime", 1e-12);
+    let mut urdf_err: Option<ReplayError> = None;
+    let mut cloud_err: Option<ReplayError> = None;
+    let mut ranking_err: Option<ReplayError> = None;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let fresh = capture_views(
         &scenario.cameras,
@@ -345,39 +297,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         scenario.merge_voxel_m,
         &mut rng,
     )
-    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
-    for (_, m) in log.typed(&topics::CAMERA_POINTS) {
-        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
-        let (pts, nrm) = m
-            .points_normals()
-            .map_err(|e| ReplayError::Log(e.to_string()))?;
-        if pts.len() != fresh.points.len() {
-            cloud_check.compare(f64::INFINITY, || {
-                format!(
-                    "{} points logged, {} recomputed",
-                    pts.len(),
-                    fresh.points.len()
-                )
-            });
-            continue;
-        }
-        for (i, (p, n)) in pts.iter().zip(&nrm).enumerate() {
-            let q = &fresh.points[i];
-            let k = &fresh.normals[i];
-            let err = (0..3)
-                .map(|a| (p[a] as f64 - q[a]).abs().max((n[a] as f64 - k[a]).abs()))
-                .fold(0.0, f64::max);
-            cloud_check.compare(err, || format!("point {i}"));
-        }
-    }
-    checks.push(cloud_check);
-
-    let mut pose_base = Check::new("pose_base", 1e-9);
-    let mut cost_h = Check::new("cost_h", 1e-9);
-    let mut collides = Check::new("collides", 0.0);
-    let mut reachable = Check::new("reachable", 0.0);
-    let mut class = Check::new("class", 0.0);
-    let mut reranked = Check::new("score_r_prime", 1e-12);
+    .map_err(|e| ReplayError::Scenario(e.to_string()));
     graspcue_model::panda::fk(&model, &mut data, &scenario.q_start);
     let world_from_hand = data
         .world_from(graspcue_model::panda::FrameId::Tcp)
@@ -385,201 +305,239 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let mut evaluations: BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation> =
         BTreeMap::new();
     let mut planned: Option<Vec<PlannedGrasp>> = None;
-    for (_, m) in log.typed(&topics::GRASP_RANKING) {
-        let m = m.map_err(|e| ReplayError::Log(e.to_string()))?;
-        let mut logged_h = Vec::new();
-        for c in &m.candidates {
-            let object = scenario.scene.object_index(&c.object);
-            let Some(obj) = object else {
-                logged_h.push(None);
-                continue;
-            };
-            let com_from_grasp = iso_exact(&c.pose_object);
-            let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
-            pose_base.compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
-                format!("candidate {}", c.index)
-            });
-            match &scenario.task {
-                Some(task) if task.object == obj => {
-                    let e = scenario
-                        .evaluate_grasp(&model, &mut data, &com_from_grasp, c.opening_m)
-                        .expect("the task exists in this arm")
-                        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
-                    // Every candidate's H, reachable or not: on an unreachable path it sums
-                    // the best-effort IK solutions, which are just as reproducible.
-                    cost_h.compare(
-                        (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
-                        || {
-                            format!(
-                                "candidate {}: logged H {} recomputed {}",
-                                c.index, c.cost_h, e.cost.total
-                            )
-                        },
-                    );
-                    evaluations.insert(
-                        c.index as usize,
-                        graspcue_model::evaluate::CandidateEvaluation::from_evaluation(&e),
-                    );
-                    reachable.compare(
-                        if e.path.reachable() == c.reachable {
-                            0.0
-                        } else {
-                            1.0
-                        },
-                        || {
-                            format!(
-                                "candidate {}: logged reachable={} recomputed {}",
-                                c.index,
-                                c.reachable,
-                                e.path.reachable()
-                            )
-                        },
-                    );
-                    collides.compare(
-                        if e.contact.collides() == c.collides {
-                            0.0
-                        } else {
-                            1.0
-                        },
-                        || {
-                            format!(
-                                "candidate {}: logged collides={} recomputed {}",
-                                c.index,
-                                c.collides,
-                                e.contact.collides()
-                            )
-                        },
-                    );
-                    logged_h.push(Some(if c.reachable { c.cost_h } else { f64::INFINITY }));
+    {
+        let header_topics = [
+            topics::ROBOT_DESCRIPTION.name(),
+            topics::CAMERA_POINTS.name(),
+            topics::GRASP_RANKING.name(),
+        ];
+        let mut stream = reader.messages_on(&header_topics);
+        while let Some(m) = stream.next_message() {
+            let m = m.map_err(log_err)?;
+            let topic = index.topic(m.channel_id);
+            if topic == topics::ROBOT_DESCRIPTION.name() {
+                if urdf_err.is_some() {
+                    continue;
                 }
-                _ => logged_h.push(None),
-            }
-        }
-        // Seed 001 eq. (13) from the start TCP pose, on the logged poses and scores.
-        let poses: Vec<Isometry3<f64>> = m.candidates.iter().map(|c| iso(&c.pose_base)).collect();
-        let scores: Vec<f64> = m.candidates.iter().map(|c| c.score_r).collect();
-        if let Ok(r) = rerank_poses(&poses, &scores, &world_from_hand, scenario.rerank_distance) {
-            for (i, c) in m.candidates.iter().enumerate() {
-                reranked.compare((r.scores[i] - c.score_r_prime).abs(), || {
-                    format!(
-                        "candidate {}: logged R' {} recomputed {}",
-                        c.index, c.score_r_prime, r.scores[i]
-                    )
-                });
-                reranked.compare(
-                    if (r.best == Some(i)) == c.selected {
-                        0.0
-                    } else {
-                        1.0
+                match index.decode_as::<StringMsg>(&m) {
+                    Ok(m) => {
+                        let same = m.data == graspcue_log::urdf::panda_urdf(&model);
+                        urdf.compare(if same { 0.0 } else { 1.0 }, || {
+                            "the URDF differs from this model's".into()
+                        });
+                    }
+                    Err(e) => urdf_err = Some(log_err(e)),
+                }
+            } else if topic == topics::CAMERA_POINTS.name() {
+                let Ok(fresh) = &fresh else { continue };
+                if cloud_err.is_some() {
+                    continue;
+                }
+                let (pts, nrm) = match index
+                    .decode_as::<PointCloud2>(&m)
+                    .map_err(log_err)
+                    .and_then(|m| {
+                        m.points_normals()
+                            .map_err(|e| ReplayError::Log(e.to_string()))
+                    }) {
+                    Ok(x) => x,
+                    Err(e) => {
+                        cloud_err = Some(e);
+                        continue;
+                    }
+                };
+                if pts.len() != fresh.points.len() {
+                    cloud_check.compare(f64::INFINITY, || {
+                        format!(
+                            "{} points logged, {} recomputed",
+                            pts.len(),
+                            fresh.points.len()
+                        )
+                    });
+                    continue;
+                }
+                for (i, (p, n)) in pts.iter().zip(&nrm).enumerate() {
+                    let q = &fresh.points[i];
+                    let k = &fresh.normals[i];
+                    let err = (0..3)
+                        .map(|a| (p[a] as f64 - q[a]).abs().max((n[a] as f64 - k[a]).abs()))
+                        .fold(0.0, f64::max);
+                    cloud_check.compare(err, || format!("point {i}"));
+                }
+            } else if topic == topics::GRASP_RANKING.name() {
+                if ranking_err.is_some() {
+                    continue;
+                }
+                let m = match index.decode_as::<GraspRanking>(&m) {
+                    Ok(m) => m,
+                    Err(e) => {
+                        ranking_err = Some(log_err(e));
+                        continue;
+                    }
+                };
+                let r = check_ranking(
+                    &model,
+                    &mut data,
+                    &scenario,
+                    &world_from_hand,
+                    &m,
+                    &mut RankingChecks {
+                        pose_base: &mut pose_base,
+                        cost_h: &mut cost_h,
+                        reachable: &mut reachable,
+                        collides: &mut collides,
+                        class: &mut class,
+                        reranked: &mut reranked,
                     },
-                    || format!("candidate {}: selected flag", c.index),
+                    &mut evaluations,
+                    &mut planned,
                 );
+                if let Err(e) = r {
+                    ranking_err = Some(e);
+                }
             }
         }
-        if planned.is_none() {
-            planned = Some(
-                m.candidates
-                    .iter()
-                    .map(|c| PlannedGrasp {
-                        world_from_grasp: iso_exact(&c.pose_base),
-                        world_from_pregrasp: iso_exact(&c.pre_grasp),
-                        score: c.score_r,
-                        object: scenario.scene.object_index(&c.object),
-                        class: match c.grasp_class {
-                            CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
-                            CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
-                            _ => GraspClass::Unknown,
-                        },
-                        evaluation: evaluations.get(&(c.index as usize)).cloned(),
-                    })
-                    .collect(),
-            );
-        }
-        let classes = classify(&logged_h);
-        for (c, k) in m.candidates.iter().zip(&classes) {
-            let want = match k {
-                GraspClass::Desired => CandidateMsg::CLASS_DESIRED,
-                GraspClass::Undesired => CandidateMsg::CLASS_UNDESIRED,
-                GraspClass::Unknown => CandidateMsg::CLASS_UNKNOWN,
-            };
-            class.compare(if want == c.grasp_class { 0.0 } else { 1.0 }, || {
-                format!(
-                    "candidate {}: logged class {} recomputed {}",
-                    c.index, c.grasp_class, want
-                )
-            });
-        }
-    }
-    checks.extend([pose_base, cost_h, reachable, collides, class, reranked]);
-
-    // The offline costs on /cost (one per evaluated candidate, before the first tick).
-    let mut offline = Check::new("cost_offline", 1e-9);
-    for (t, m) in log.typed(&topics::COST) {
-        let Ok(m) = m else { continue };
-        if m.grasp_index < 0 {
-            continue;
-        }
-        let i = m.grasp_index as usize;
-        let Some(e) = evaluations.get(&i) else {
-            offline.compare(f64::INFINITY, || {
-                format!(
-                    "/cost at {}: candidate {i} is not an evaluated pool candidate",
-                    graspcue_log::dump::format_time(t)
-                )
-            });
-            continue;
-        };
-        let r = |a: f64, b: f64| {
-            if a == b {
-                0.0
-            } else {
-                (a - b).abs() / b.abs().max(1.0)
-            }
-        };
-        offline.compare(r(m.cost_h, e.cost_h), || {
-            format!(
-                "/cost candidate {i}: cost_h logged {} recomputed {}",
-                m.cost_h, e.cost_h
-            )
-        });
-        for k in 0..6 {
-            offline.compare(r(m.gradient_object[k], e.gradient_object[k]), || {
-                format!(
-                    "/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}",
-                    m.gradient_object[k], e.gradient_object[k]
-                )
-            });
-            offline.compare(r(m.gradient_base[k], e.gradient_base[k]), || {
-                format!(
-                    "/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}",
-                    m.gradient_base[k], e.gradient_base[k]
-                )
-            });
-        }
-    }
-    if offline.count > 0 {
-        checks.push(offline);
     }
 
-    // A trial log: every tick's cue, recomputed.
-    let run = log.metadata_named("graspcue");
+    // The cues of a trial log.
+    let run = index.metadata_named("graspcue");
     let command = run
         .and_then(|m| m.entries.get("command"))
         .map(String::as_str);
-    if matches!(command, Some("record" | "cues")) {
+    let mut cues = if matches!(command, Some("record" | "cues")) {
         let policy = run
             .and_then(|m| m.entries.get("policy"))
             .cloned()
             .unwrap_or_default();
-        checks.extend(crate::cues::check_cues(
+        Some(crate::cues::CueChecker::new(
             &model,
             &scenario,
-            &log,
             planned.as_deref().unwrap_or(&[]),
             &policy,
-            &slave_states,
-            &master_states,
-        )?);
+            command == Some("cues"),
+        ))
+    } else {
+        None
+    };
+
+    // Every message once, a log time at a time.
+    let mut decode = Check::new("decode", 0.0);
+    let mut decode_errors = 0usize;
+    let mut tf = Check::new("robot_tf", 1e-12);
+    let mut tf_err: Option<ReplayError> = None;
+    let mut offline = Check::new("cost_offline", 1e-9);
+    // A trial log carries joint states: every /tf is checked against the FK of the joint
+    // states at the same time (slave frames by their URDF names, the Panda master's under
+    // `master/`). A grasp log has none: its /tf is the start configuration.
+    let no_slave_states = index.message_count_on(topics::SLAVE_JOINT_STATES.name()) == 0;
+    let start = robot_transforms(&model, &scenario.q_start, model.finger_opening_m, 0);
+    // The master is not logged while it stands still (post-grasp): its last state holds.
+    let mut master_last: Option<JointState> = None;
+    let mut tick = Tick::default();
+    let slave_topic = topics::SLAVE_JOINT_STATES.name();
+    let master_topic = topics::MASTER_JOINT_STATES.name();
+    let tf_topic = topics::TF.name();
+    let cue_topic = topics::CUE.name();
+    let cost_topic = topics::COST.name();
+    let mut ctx = TickContext {
+        model: &model,
+        start: &start,
+        no_slave_states,
+    };
+    {
+        let mut stream = reader.messages();
+        while let Some(m) = stream.next_message() {
+            let m = m.map_err(log_err)?;
+            if m.log_time != tick.time {
+                let t = std::mem::take(&mut tick);
+                ctx.finish_tick(t, &mut master_last, &mut tf, &mut tf_err, cues.as_mut());
+                tick.time = m.log_time;
+            }
+            decode.count += 1;
+            let mut decoded = match index.decode(&m) {
+                Ok(d) => Some(d),
+                Err(e) => {
+                    if decode.first_mismatch.is_none() {
+                        decode.first_mismatch = Some(e.to_string());
+                    }
+                    decode_errors += 1;
+                    None
+                }
+            };
+            let topic = index.topic(m.channel_id);
+            if topic == slave_topic || topic == master_topic {
+                let js = typed::<JointState>(&index, &m, &mut decoded, |d| match d {
+                    Decoded::JointState(j) => Ok(j),
+                    d => Err(d),
+                });
+                if let Ok(js) = js {
+                    if topic == slave_topic {
+                        tick.slave = Some(js);
+                    } else {
+                        tick.master = Some(js);
+                    }
+                }
+            } else if topic == tf_topic {
+                if tf_err.is_some() {
+                    continue;
+                }
+                match typed::<TFMessage>(&index, &m, &mut decoded, |d| match d {
+                    Decoded::TFMessage(x) => Ok(x),
+                    d => Err(d),
+                }) {
+                    Ok(x) => tick.tf.push(x),
+                    Err(e) => tf_err = Some(log_err(e)),
+                }
+            } else if topic == cue_topic {
+                if let Ok(c) = typed::<Cue>(&index, &m, &mut decoded, |d| match d {
+                    Decoded::Cue(x) => Ok(x),
+                    d => Err(d),
+                }) {
+                    tick.cues.push(c);
+                }
+            } else if topic == cost_topic {
+                let Ok(c) = typed::<Cost>(&index, &m, &mut decoded, |d| match d {
+                    Decoded::Cost(x) => Ok(x),
+                    d => Err(d),
+                }) else {
+                    continue;
+                };
+                if c.grasp_index == -1 {
+                    if let Some(Ok(k)) = cues.as_mut() {
+                        k.saw_online_cost();
+                    }
+                    tick.online = Some(c);
+                } else if c.grasp_index >= 0 {
+                    check_offline_cost(&mut offline, &evaluations, m.log_time, &c);
+                }
+            }
+        }
+        let t = std::mem::take(&mut tick);
+        ctx.finish_tick(t, &mut master_last, &mut tf, &mut tf_err, cues.as_mut());
+    }
+    if decode_errors > 0 {
+        decode.max_error = decode_errors as f64;
+    }
+
+    // Errors in the order the checks run.
+    for e in [urdf_err, tf_err] {
+        if let Some(e) = e {
+            return Err(e);
+        }
+    }
+    fresh?;
+    for e in [cloud_err, ranking_err] {
+        if let Some(e) = e {
+            return Err(e);
+        }
+    }
+    let mut checks = vec![decode, urdf, tf, cloud_check];
+    checks.extend([pose_base, cost_h, reachable, collides, class, reranked]);
+    if offline.count > 0 {
+        checks.push(offline);
+    }
+    if let Some(c) = cues {
+        checks.extend(c?.finish());
     }
     Ok(VerifyReport {
         path: path.to_path_buf(),
@@ -587,4 +545,318 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         checks,
         notes: Vec::new(),
     })
+}
+
+struct TickContext<'a> {
+    model: &'a Model,
+    start: &'a graspcue_log::msgs::TFMessage,
+    no_slave_states: bool,
+}
+
+impl TickContext<'_> {
+    /// The checks of one log time: its `/tf` against FK of the joint states at that time (the
+    /// master's last state at or before it), its `/cue` recomputed.
+    fn finish_tick(
+        &mut self,
+        tick: Tick,
+        master_last: &mut Option<JointState>,
+        tf: &mut Check,
+        tf_err: &mut Option<ReplayError>,
+        cues: Option<&mut Result<crate::cues::CueChecker<'_>, ReplayError>>,
+    ) {
+        let model = self.model;
+        let time = tick.time;
+        let joints = |m: &JointState| -> Option<(JointVector, f64)> {
+            (m.position.len() >= 7).then(|| {
+                let q = JointVector::from_column_slice(&m.position[..7]);
+                let opening = if m.position.len() >= 9 {
+                    m.position[7] + m.position[8]
+                } else {
+                    model.finger_opening_m
+                };
+                (q, opening)
+            })
+        };
+        if tf_err.is_none() && !tick.tf.is_empty() {
+            let slave_expect = match &tick.slave {
+                Some(js) => joints(js).map(|(q, o)| robot_transforms(model, &q, o, time)),
+                None if self.no_slave_states => Some(self.start.clone()),
+                None => None,
+            };
+            let master_expect = tick
+                .master
+                .as_ref()
+                .or(master_last.as_ref())
+                .and_then(joints)
+                .map(|(q, _)| {
+                    let opening = tick
+                        .slave
+                        .as_ref()
+                        .and_then(joints)
+                        .map(|(_, o)| o)
+                        .unwrap_or(model.finger_opening_m);
+                    robot_transforms(model, &q, opening, time)
+                });
+            for m in &tick.tf {
+                check_tf(tf, m, time, slave_expect.as_ref(), master_expect.as_ref());
+            }
+        }
+        if let Some(Ok(k)) = cues {
+            // The state logged at the cue's own time.
+            let state = tick_state(&tick, k.uses_master());
+            for c in &tick.cues {
+                k.cue(time, c, state, tick.online.as_ref());
+            }
+        }
+        if let Some(m) = tick.master {
+            *master_last = Some(m);
+        }
+    }
+}
+
+/// The joint state of one arm logged at the tick's own time.
+fn tick_state(tick: &Tick, master: bool) -> Option<&JointState> {
+    if master {
+        tick.master.as_ref()
+    } else {
+        tick.slave.as_ref()
+    }
+}
+
+fn check_tf(
+    tf: &mut Check,
+    m: &TFMessage,
+    time: u64,
+    slave_expect: Option<&TFMessage>,
+    master_expect: Option<&TFMessage>,
+) {
+    for t in &m.transforms {
+        let (expect, child) = match t.child_frame_id.strip_prefix(MASTER_FRAME_PREFIX) {
+            Some(child) => (master_expect, child),
+            None => (slave_expect, t.child_frame_id.as_str()),
+        };
+        if t.child_frame_id.starts_with(OBJECT_FRAME_PREFIX) || t.child_frame_id == TARGET_FRAME {
+            continue;
+        }
+        let want = expect.and_then(|e| e.transforms.iter().find(|w| w.child_frame_id == child));
+        let err = match want {
+            Some(w) => {
+                let a = &t.transform;
+                let b = &w.transform;
+                ((a.translation.x - b.translation.x).abs()
+                    + (a.translation.y - b.translation.y).abs()
+                    + (a.translation.z - b.translation.z).abs())
+                .max(
+                    (a.rotation.x - b.rotation.x).abs()
+                        + (a.rotation.y - b.rotation.y).abs()
+                        + (a.rotation.z - b.rotation.z).abs()
+                        + (a.rotation.w - b.rotation.w).abs(),
+                )
+            }
+            None => f64::INFINITY,
+        };
+        tf.compare(err, || {
+            format!(
+                "/tf at {}: frame {}",
+                graspcue_log::dump::format_time(time),
+                t.child_frame_id
+            )
+        });
+    }
+}
+
+/// The offline costs on /cost (one per evaluated candidate, before the first tick).
+fn check_offline_cost(
+    offline: &mut Check,
+    evaluations: &BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation>,
+    t: u64,
+    m: &Cost,
+) {
+    let i = m.grasp_index as usize;
+    let Some(e) = evaluations.get(&i) else {
+        offline.compare(f64::INFINITY, || {
+            format!(
+                "/cost at {}: candidate {i} is not an evaluated pool candidate",
+                graspcue_log::dump::format_time(t)
+            )
+        });
+        return;
+    };
+    let r = |a: f64, b: f64| {
+        if a == b {
+            0.0
+        } else {
+            (a - b).abs() / b.abs().max(1.0)
+        }
+    };
+    offline.compare(r(m.cost_h, e.cost_h), || {
+        format!(
+            "/cost candidate {i}: cost_h logged {} recomputed {}",
+            m.cost_h, e.cost_h
+        )
+    });
+    for k in 0..6 {
+        offline.compare(r(m.gradient_object[k], e.gradient_object[k]), || {
+            format!(
+                "/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}",
+                m.gradient_object[k], e.gradient_object[k]
+            )
+        });
+        offline.compare(r(m.gradient_base[k], e.gradient_base[k]), || {
+            format!(
+                "/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}",
+                m.gradient_base[k], e.gradient_base[k]
+            )
+        });
+    }
+}
+
+struct RankingChecks<'a> {
+    pose_base: &'a mut Check,
+    cost_h: &'a mut Check,
+    reachable: &'a mut Check,
+    collides: &'a mut Check,
+    class: &'a mut Check,
+    reranked: &'a mut Check,
+}
+
+/// One `/grasps/ranking` message: every candidate's pose, cost, reachability, collision,
+/// class and `R'`; the first message's pool becomes the cues' guidance.
+#[allow(clippy::too_many_arguments)]
+fn check_ranking(
+    model: &Model,
+    data: &mut Data,
+    scenario: &Scenario,
+    world_from_hand: &Isometry3<f64>,
+    m: &GraspRanking,
+    chk: &mut RankingChecks<'_>,
+    evaluations: &mut BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation>,
+    planned: &mut Option<Vec<PlannedGrasp>>,
+) -> Result<(), ReplayError> {
+    let mut logged_h = Vec::new();
+    for c in &m.candidates {
+        let object = scenario.scene.object_index(&c.object);
+        let Some(obj) = object else {
+            logged_h.push(None);
+            continue;
+        };
+        let com_from_grasp = iso_exact(&c.pose_object);
+        let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
+        chk.pose_base
+            .compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
+                format!("candidate {}", c.index)
+            });
+        match &scenario.task {
+            Some(task) if task.object == obj => {
+                let e = scenario
+                    .evaluate_grasp(model, data, &com_from_grasp, c.opening_m)
+                    .expect("the task exists in this arm")
+                    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+                // Every candidate's H, reachable or not: on an unreachable path it sums
+                // the best-effort IK solutions, which are just as reproducible.
+                chk.cost_h.compare(
+                    (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
+                    || {
+                        format!(
+                            "candidate {}: logged H {} recomputed {}",
+                            c.index, c.cost_h, e.cost.total
+                        )
+                    },
+                );
+                evaluations.insert(
+                    c.index as usize,
+                    graspcue_model::evaluate::CandidateEvaluation::from_evaluation(&e),
+                );
+                chk.reachable.compare(
+                    if e.path.reachable() == c.reachable {
+                        0.0
+                    } else {
+                        1.0
+                    },
+                    || {
+                        format!(
+                            "candidate {}: logged reachable={} recomputed {}",
+                            c.index,
+                            c.reachable,
+                            e.path.reachable()
+                        )
+                    },
+                );
+                chk.collides.compare(
+                    if e.contact.collides() == c.collides {
+                        0.0
+                    } else {
+                        1.0
+                    },
+                    || {
+                        format!(
+                            "candidate {}: logged collides={} recomputed {}",
+                            c.index,
+                            c.collides,
+                            e.contact.collides()
+                        )
+                    },
+                );
+                logged_h.push(Some(if c.reachable { c.cost_h } else { f64::INFINITY }));
+            }
+            _ => logged_h.push(None),
+        }
+    }
+    // Seed 001 eq. (13) from the start TCP pose, on the logged poses and scores.
+    let poses: Vec<Isometry3<f64>> = m.candidates.iter().map(|c| iso(&c.pose_base)).collect();
+    let scores: Vec<f64> = m.candidates.iter().map(|c| c.score_r).collect();
+    if let Ok(r) = rerank_poses(&poses, &scores, world_from_hand, scenario.rerank_distance) {
+        for (i, c) in m.candidates.iter().enumerate() {
+            chk.reranked
+                .compare((r.scores[i] - c.score_r_prime).abs(), || {
+                    format!(
+                        "candidate {}: logged R' {} recomputed {}",
+                        c.index, c.score_r_prime, r.scores[i]
+                    )
+                });
+            chk.reranked.compare(
+                if (r.best == Some(i)) == c.selected {
+                    0.0
+                } else {
+                    1.0
+                },
+                || format!("candidate {}: selected flag", c.index),
+            );
+        }
+    }
+    if planned.is_none() {
+        *planned = Some(
+            m.candidates
+                .iter()
+                .map(|c| PlannedGrasp {
+                    world_from_grasp: iso_exact(&c.pose_base),
+                    world_from_pregrasp: iso_exact(&c.pre_grasp),
+                    score: c.score_r,
+                    object: scenario.scene.object_index(&c.object),
+                    class: match c.grasp_class {
+                        CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
+                        CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
+                        _ => GraspClass::Unknown,
+                    },
+                    evaluation: evaluations.get(&(c.index as usize)).cloned(),
+                })
+                .collect(),
+        );
+    }
+    let classes = classify(&logged_h);
+    for (c, k) in m.candidates.iter().zip(&classes) {
+        let want = match k {
+            GraspClass::Desired => CandidateMsg::CLASS_DESIRED,
+            GraspClass::Undesired => CandidateMsg::CLASS_UNDESIRED,
+            GraspClass::Unknown => CandidateMsg::CLASS_UNKNOWN,
+        };
+        chk.class
+            .compare(if want == c.grasp_class { 0.0 } else { 1.0 }, || {
+                format!(
+                    "candidate {}: logged class {} recomputed {}",
+                    c.index, c.grasp_class, want
+                )
+            });
+    }
+    Ok(())
 }

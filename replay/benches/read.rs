@@ -1,0 +1,64 @@
+//! Reading and verifying a trial log, against the Python `mcap` + `mcap-ros2-support` reader
+//! (issue 13: verify at least 20 times its messages per second on the same file). The file is
+//! the golden Task II P2 trial (32,289 messages). Measured here:
+//! - `decode_all`: scan, stream every message in log-time order and decode it by its schema
+//!   (what `mcap_ros2.reader.read_ros2_messages` does: every message, decoded);
+//! - `verify_p1`, `verify_p2`: `graspcue verify` of the golden P1 and P2 trials (decode, FK of
+//!   every `/tf`, every cue recomputed; P2 runs HG-1's path continuation every tick).
+//!
+//! The Python figure comes from `scripts/bench-decode`, run in the same sitting.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use graspcue_log::mcap_read::LogReader;
+use std::path::PathBuf;
+
+fn golden(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../datasets/golden")
+        .join(name)
+}
+
+fn bench(c: &mut Criterion) {
+    let p2 = golden("task2-p2-seed6.mcap");
+    let p1 = golden("task2-p1-seed2.mcap");
+    let n = LogReader::open(&p2).unwrap().index().message_count;
+    let mut g = c.benchmark_group("read");
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("decode_all/task2-p2-seed6", |b| {
+        b.iter(|| {
+            let mut r = LogReader::open(&p2).unwrap();
+            let index = r.index().clone();
+            let mut s = r.messages();
+            let mut k = 0u64;
+            while let Some(m) = s.next_message() {
+                let m = m.unwrap();
+                let d = index.decode(&m).unwrap();
+                std::hint::black_box(&d);
+                k += 1;
+            }
+            assert_eq!(k, n);
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("verify");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("task2-p2-seed6", |b| {
+        b.iter(|| {
+            let r = graspcue_replay::verify::verify_grasp_log(&p2).unwrap();
+            assert!(r.passed());
+        })
+    });
+    let n1 = LogReader::open(&p1).unwrap().index().message_count;
+    g.throughput(Throughput::Elements(n1));
+    g.bench_function("task2-p1-seed2", |b| {
+        b.iter(|| {
+            let r = graspcue_replay::verify::verify_grasp_log(&p1).unwrap();
+            assert!(r.passed());
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
