@@ -306,11 +306,12 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         BTreeMap::new();
     let mut planned: Option<Vec<PlannedGrasp>> = None;
     {
-        let header_topics = [
-            topics::ROBOT_DESCRIPTION.name(),
-            topics::CAMERA_POINTS.name(),
-            topics::GRASP_RANKING.name(),
-        ];
+        let (urdf_t, cloud_t, ranking_t) = (
+            topics::ROBOT_DESCRIPTION,
+            topics::CAMERA_POINTS,
+            topics::GRASP_RANKING,
+        );
+        let header_topics = [urdf_t.name(), cloud_t.name(), ranking_t.name()];
         let mut stream = reader.messages_on(&header_topics);
         while let Some(m) = stream.next_message() {
             let m = m.map_err(log_err)?;
@@ -434,11 +435,18 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     // The master is not logged while it stands still (post-grasp): its last state holds.
     let mut master_last: Option<JointState> = None;
     let mut tick = Tick::default();
-    let slave_topic = topics::SLAVE_JOINT_STATES.name();
-    let master_topic = topics::MASTER_JOINT_STATES.name();
-    let tf_topic = topics::TF.name();
-    let cue_topic = topics::CUE.name();
-    let cost_topic = topics::COST.name();
+    let (slave_t, master_t, tf_t, cue_t, cost_t) = (
+        topics::SLAVE_JOINT_STATES,
+        topics::MASTER_JOINT_STATES,
+        topics::TF,
+        topics::CUE,
+        topics::COST,
+    );
+    let slave_topic = slave_t.name();
+    let master_topic = master_t.name();
+    let tf_topic = tf_t.name();
+    let cue_topic = cue_t.name();
+    let cost_topic = cost_t.name();
     let mut ctx = TickContext {
         model: &model,
         start: &start,
