@@ -11,21 +11,50 @@
 //!   first, base frame, at the frame origin / point);
 //! - [`body_points`] and [`body_point_jacobian`] serve the collision cost of seed 000 §II.A;
 //! - [`ik`] solves a full TCP pose by damped least squares (see [`ik`] module);
-//! - [`rnea`], [`crba`], [`coriolis`], [`gravity`], [`friction`] are the rigid-body dynamics.
+//! - [`rnea`], [`crba`], [`coriolis`], [`gravity`], [`friction`] are the rigid-body dynamics;
+//!   [`aba`] is the articulated-body forward dynamics (Featherstone), [`forward_dynamics`] the
+//!   CRBA + Cholesky form the trial loop integrates.
 //!
 //! The base frame is the robot's `panda_link0`: z up, gravity 9.81 m/s² along -z.
+
+/// The body of a function that runs `$imp` (an `#[inline(always)]` function of the same
+/// arguments) compiled for AVX2 when the CPU has it, else compiled for the x86-64 baseline
+/// (cargo's default target). Only the encoding changes (three-operand VEX instructions, wider
+/// registers for the compiler's packing of independent operations): the floating-point
+/// operations and their order are the same (Rust never fuses a multiply and an add, nor
+/// reassociates), so the results are bit-identical; the tests check it on random inputs, and
+/// `tests/golden.rs` byte for byte on the recorder's logs.
+macro_rules! avx2_dispatch {
+    ($imp:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2($($arg: $ty),*) -> $ret {
+                $imp($($arg),*)
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { avx2($($arg),*) };
+            }
+        }
+        $imp($($arg),*)
+    }};
+}
 
 mod dynamics;
 mod geometry;
 pub mod ik;
 mod kinematics;
 
-pub use dynamics::{coriolis, crba, forward_dynamics, friction, gravity, potential_energy, rnea};
+pub use dynamics::{
+    aba, coriolis, crba, crba_fast, forward_dynamics, friction, gravity, potential_energy, rnea,
+    rnea_fast,
+};
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, ik_from, IkOptions, IkResult, IkStatus, TcpKinematics};
 pub use kinematics::{
-    body_point_jacobian, body_points, fk, frame_jacobian, frame_jacobian_into, point_jacobian,
-    point_jacobian_into, tcp_pose,
+    body_point_jacobian, body_points, fk, fk_fast, frame_jacobian, frame_jacobian_into,
+    point_jacobian, point_jacobian_into, tcp_pose,
 };
 
 use crate::se3::Transform;
@@ -445,6 +474,47 @@ pub struct Data {
     pub mass_matrix: MassMatrix,
     /// `c(q, qd) + g(q)` of the last [`forward_dynamics`] call.
     pub bias: JointVector,
+    pub(crate) aba: AbaScratch,
+}
+
+/// Scratch space of [`aba`], per link in its own frame: spatial vectors as (angular or moment,
+/// linear or force), the articulated-body inertia in 3×3 blocks `[[A, B], [Bᵀ, C]]`.
+#[derive(Clone, Debug)]
+pub(crate) struct AbaScratch {
+    /// `(sin q, cos q)`.
+    pub(crate) sc: [(f64, f64); NQ],
+    /// Velocity-product acceleration `c = v × S qd`: (c_ang x, y, c_lin x, y); z parts are 0.
+    pub(crate) c: [[f64; 4]; NQ],
+    /// Articulated-body inertia blocks (`B` by rows).
+    pub(crate) ia_a: [dynamics::Sym3; NQ],
+    pub(crate) ia_b: [[[f64; 3]; 3]; NQ],
+    pub(crate) ia_c: [dynamics::Sym3; NQ],
+    /// Articulated-body bias force (moment about the link origin, force).
+    pub(crate) pn: [[f64; 3]; NQ],
+    pub(crate) pf: [[f64; 3]; NQ],
+    /// `U = I^A S` (angular, linear), `D = Sᵀ U`, `u = tau - Sᵀ p^A`.
+    pub(crate) u: [[f64; 6]; NQ],
+    pub(crate) d: [f64; NQ],
+    pub(crate) tau_u: [f64; NQ],
+}
+
+impl AbaScratch {
+    fn new() -> AbaScratch {
+        let v3 = [[0.0; 3]; NQ];
+        let s = [dynamics::Sym3::default(); NQ];
+        AbaScratch {
+            sc: [(0.0, 0.0); NQ],
+            c: [[0.0; 4]; NQ],
+            ia_a: s,
+            ia_b: [[[0.0; 3]; 3]; NQ],
+            ia_c: s,
+            pn: v3,
+            pf: v3,
+            u: [[0.0; 6]; NQ],
+            d: [0.0; NQ],
+            tau_u: [0.0; NQ],
+        }
+    }
 }
 
 impl Data {
@@ -462,6 +532,7 @@ impl Data {
             composite_inertia: [Matrix3::zeros(); NQ],
             mass_matrix: MassMatrix::zeros(),
             bias: JointVector::zeros(),
+            aba: AbaScratch::new(),
         }
     }
 
