@@ -1,5 +1,5 @@
-//! `graspcue study`: serial and parallel runs and shard splits give the same bytes; the
-//! summary table has a row per trial; Ctrl-C finishes what ran.
+//! `graspcue study`: runs, thread counts and shard splits give the same bytes (and the same
+//! analysis); the summary table has a row per trial; Ctrl-C finishes what ran.
 
 mod common;
 use common::*;
@@ -34,7 +34,7 @@ fn study(out: &Path, extra: &[&str]) -> (i32, String, String) {
         "--scenarios",
         "task2",
         "--policies",
-        "P1,P7",
+        "P1,P2,P7,P8",
         "--reps",
         "2",
         "--seed0",
@@ -46,56 +46,143 @@ fn study(out: &Path, extra: &[&str]) -> (i32, String, String) {
     graspcue(&args)
 }
 
-#[test]
-fn serial_parallel_and_sharded_studies_give_the_same_logs() {
-    let serial = dir("serial");
-    let parallel = dir("parallel");
-    let sharded = dir("sharded");
-    let (code, out, err) = study(&serial, &["--jobs", "1"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(out.contains("4 of 4 trials ran"), "{out}");
-    assert_eq!(study(&parallel, &["--jobs", "2"]).0, 0);
-    assert_eq!(study(&sharded, &["--shard", "1/2"]).0, 0);
-    assert_eq!(study(&sharded, &["--shard", "2/2"]).0, 0);
-    let a = logs(&serial);
-    assert_eq!(a.len(), 4);
-    assert_eq!(
-        a.keys().cloned().collect::<Vec<_>>(),
-        [
-            "task2-P1-seed4.mcap",
-            "task2-P1-seed5.mcap",
-            "task2-P7-seed4.mcap",
-            "task2-P7-seed5.mcap"
-        ]
-    );
-    assert!(
-        a == logs(&parallel),
-        "parallel logs differ from serial ones"
-    );
-    assert!(a == logs(&sharded), "two shards differ from one run");
-    // The table: a header and a row per trial, and the shards' rows together are the whole.
-    let whole = std::fs::read_to_string(serial.join("trials.csv")).unwrap();
-    let rows: Vec<&str> = whole.lines().skip(1).collect();
-    assert_eq!(rows.len(), 4);
-    assert!(whole.starts_with("task,policy,master,seed,outcome,"));
-    let mut shard_rows: Vec<String> = ["trials-shard-1-of-2.csv", "trials-shard-2-of-2.csv"]
+/// Rows of `trials.csv` files, the directory removed from the log paths, sorted.
+fn rows(d: &Path, files: &[&str]) -> Vec<String> {
+    let mut rows: Vec<String> = files
         .iter()
         .flat_map(|f| {
-            std::fs::read_to_string(sharded.join(f))
+            std::fs::read_to_string(d.join(f))
                 .unwrap()
                 .lines()
                 .skip(1)
-                .map(|l| l.replace(sharded.to_str().unwrap(), ""))
+                .map(|l| l.replace(d.to_str().unwrap(), ""))
                 .collect::<Vec<_>>()
         })
         .collect();
-    let mut whole_rows: Vec<String> = rows
-        .iter()
-        .map(|l| l.replace(serial.to_str().unwrap(), ""))
-        .collect();
-    shard_rows.sort();
-    whole_rows.sort();
-    assert_eq!(shard_rows, whole_rows);
+    rows.sort();
+    rows
+}
+
+/// The same trials give the same bytes across runs, thread counts (one, two, and more threads
+/// than cores) and shard splits (2 and 3 shards into one directory), for four law families
+/// (P1, HG-1, HG-2, guidance); the analysis of the study is byte-identical whatever its
+/// thread count.
+#[test]
+fn runs_thread_counts_and_shard_splits_give_the_same_logs() {
+    let serial = dir("serial");
+    let again = dir("again");
+    let parallel = dir("parallel");
+    let many = dir("many");
+    let halves = dir("halves");
+    let thirds = dir("thirds");
+    let (code, out, err) = study(&serial, &["--jobs", "1"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("8 of 8 trials ran"), "{out}");
+    assert_eq!(study(&again, &["--jobs", "1"]).0, 0);
+    assert_eq!(study(&parallel, &["--jobs", "2"]).0, 0);
+    assert_eq!(study(&many, &["--jobs", "5"]).0, 0);
+    for k in ["1/2", "2/2"] {
+        assert_eq!(study(&halves, &["--shard", k]).0, 0);
+    }
+    for k in ["1/3", "2/3", "3/3"] {
+        assert_eq!(study(&thirds, &["--shard", k]).0, 0);
+    }
+    let a = logs(&serial);
+    let mut expected = Vec::new();
+    for policy in ["P1", "P2", "P7", "P8"] {
+        for seed in [4, 5] {
+            expected.push(format!("task2-{policy}-seed{seed}.mcap"));
+        }
+    }
+    assert_eq!(a.keys().cloned().collect::<Vec<_>>(), expected);
+    for (what, d) in [
+        ("a second serial run", &again),
+        ("--jobs 2", &parallel),
+        ("--jobs 5", &many),
+        ("two shards", &halves),
+        ("three shards", &thirds),
+    ] {
+        let b = logs(d);
+        for (name, bytes) in &a {
+            assert!(b.get(name) == Some(bytes), "{what}: {name} differs");
+        }
+        assert_eq!(b.len(), a.len(), "{what}");
+    }
+    // The table: a header and a row per trial; the shards' rows together are the whole.
+    let whole = std::fs::read_to_string(serial.join("trials.csv")).unwrap();
+    assert_eq!(whole.lines().skip(1).count(), 8);
+    assert!(whole.starts_with("task,policy,master,seed,outcome,"));
+    let whole_rows = rows(&serial, &["trials.csv"]);
+    assert_eq!(
+        rows(
+            &halves,
+            &["trials-shard-1-of-2.csv", "trials-shard-2-of-2.csv"]
+        ),
+        whole_rows
+    );
+    assert_eq!(
+        rows(
+            &thirds,
+            &[
+                "trials-shard-1-of-3.csv",
+                "trials-shard-2-of-3.csv",
+                "trials-shard-3-of-3.csv"
+            ]
+        ),
+        whole_rows
+    );
+    // The analysis, on one thread and on three, of the merged three-shard directory.
+    let mut reports = Vec::new();
+    for threads in ["1", "3"] {
+        let report = dir(&format!("report-{threads}"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_graspcue"))
+            .args(["analyze", thirds.to_str().unwrap(), "--out"])
+            .arg(&report)
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let files: BTreeMap<String, Vec<u8>> = walk(&report)
+            .into_iter()
+            .map(|p| {
+                (
+                    p.strip_prefix(&report).unwrap().display().to_string(),
+                    std::fs::read(&p).unwrap(),
+                )
+            })
+            .collect();
+        assert!(files.contains_key("tables/trials.csv") && files.contains_key("report.md"));
+        reports.push(files);
+    }
+    assert_eq!(
+        reports[0].keys().collect::<Vec<_>>(),
+        reports[1].keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &reports[0] {
+        assert!(
+            &reports[1][name] == bytes,
+            "analysis output {name} differs between 1 and 3 threads"
+        );
+    }
+}
+
+/// Every file under `d`, sorted.
+fn walk(d: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(d).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
 }
 
 #[test]

@@ -10,8 +10,20 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-/// Simulated seconds of the trial: about 0.2 MB of log per second.
-const TRIAL_SECS: f64 = 600.0;
+/// Simulated seconds of the trial (about 0.2 MB of log per second): 600 in CI, or
+/// `GRASPCUE_LARGE_LOG_SECS` (10,000 gives the 2 GB log of the README's figures).
+fn trial_secs() -> f64 {
+    match std::env::var("GRASPCUE_LARGE_LOG_SECS") {
+        Ok(v) => v
+            .parse::<f64>()
+            .ok()
+            .filter(|s| s.is_finite() && *s >= 600.0)
+            .unwrap_or_else(|| {
+                panic!("GRASPCUE_LARGE_LOG_SECS={v}: want a number of seconds >= 600")
+            }),
+        Err(_) => 600.0,
+    }
+}
 
 fn dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("large_log");
@@ -27,7 +39,7 @@ fn never_grasping_scenario(dir: &Path) -> PathBuf {
         "\n[operator]\n",
         "\n[operator]\ngrasp_tolerance_m = 1e-9\ngrasp_tolerance_rad = 1e-9\n",
     );
-    let text = format!("{text}\n[trial]\ntimeout_secs = {TRIAL_SECS}\n");
+    let text = format!("{text}\n[trial]\ntimeout_secs = {}\n", trial_secs());
     let path = dir.join("task1-never-grasps.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -87,9 +99,15 @@ fn dump_verify_info_and_compare_of_a_long_log_stay_in_bounded_memory() {
         vec!["verify", l],
         vec!["compare", l, c],
     ] {
+        let started = std::time::Instant::now();
         let (code, peak) = run_measured(&args);
         assert_eq!(code, 0, "{args:?} exited {code}");
-        report.push(format!("{}: {} MiB", args[0], peak >> 20));
+        report.push(format!(
+            "{}: {} MiB peak RSS in {:.1} s",
+            args[0],
+            peak >> 20,
+            started.elapsed().as_secs_f64()
+        ));
         // A small multiple of a chunk and the program itself, whatever the file's size.
         assert!(
             peak < size / 3 && peak < 80 << 20,
