@@ -20,6 +20,11 @@ import sys
 import time
 
 
+# Issue 13's anchor for Pinocchio 4.1's FK + joint Jacobian on the machine its table was measured
+# on; with this run's Pinocchio figure it gives the speed factor F between the two machines.
+ISSUE_PINOCCHIO_FK_JACOBIAN_NS = 284.0
+
+
 def criterion_medians(root, prefix=""):
     """{full_id: median ns} of every benchmark under criterion's output directory."""
     out = {}
@@ -137,6 +142,15 @@ def cmd_render(work, crit_root, report_path):
       f"{machine['load']})")
     w(f"- {machine['rustc']}; {machine['cxx']}; Pinocchio {header['pinocchio']} (PyPI `pin`)")
     w(f"- Kernel: {machine['kernel']}")
+    pin_fkj = pin("fk_jacobian")
+    factor = None if pin_fkj is None else pin_fkj / ISSUE_PINOCCHIO_FK_JACOBIAN_NS
+    if factor is not None:
+        w(f"- **Speed of this machine against the one issue 13's figures come from**: Pinocchio's "
+          f"FK + joint Jacobian takes {fmt_ns(pin_fkj)} here against the issue's "
+          f"{ISSUE_PINOCCHIO_FK_JACOBIAN_NS:.0f} ns, so this machine is F = {factor:.2f}x slower "
+          "for the same compiled code. The absolute targets (µs, ms, real-time factors) were "
+          "set on the issue's machine; the last column of the second table divides our time by F "
+          "(a same-run anchor, not a guess) and checks the target on that.")
     w("")
     w("## Method")
     w("")
@@ -220,35 +234,54 @@ def cmd_render(work, crit_root, report_path):
 
     w("## HG-1, LoCoMo, HG-2, the recorder, verify (issue 13, parts 1 and 3)")
     w("")
-    w("| work | ours | anchor | ratio | target | met? |")
-    w("|---|---|---|---|---|---|")
+    w("| work | ours | anchor | ratio | target | met? | ours ÷ F (issue's machine): met? |")
+    w("|---|---|---|---|---|---|---|")
+
+    def scaled_time(ns, limit_ns):
+        if ns is None or factor is None:
+            return "—"
+        t = ns / factor
+        return f"{fmt_ns(t)}: {yes_no(t <= limit_ns)}"
+
+    def scaled_rtf(ns, target):
+        if ns is None or factor is None or target is None:
+            return "—"
+        rtf = 20e9 / (ns / factor)
+        return f"{rtf:.0f}x: {yes_no(rtf >= target)}"
+
     hg1 = crit.get("hg1/50_samples_tick")
     w(f"| HG-1 full update (`hg1/50_samples_tick`: the 50-sample path continued by one tick's "
       f"IK, H and gradient) | {fmt_ns(hg1)} | seed 000: 0.2 s per update (5 Hz), a fixed number "
       f"from the seed's text | {'—' if hg1 is None else f'{hg1 / 0.2e9:.1e}'} | ≤ 50 µs | "
-      f"{yes_no(None if hg1 is None else hg1 <= 50e3)} |")
+      f"{yes_no(None if hg1 is None else hg1 <= 50e3)} | {scaled_time(hg1, 50e3)} |")
     for key, label in (("path_ik/50_samples_warm", "its IK part re-solved for a new grasp"),
                        ("cost/H+gradient/50_samples", "its cost part: H + gradient")):
         if key in crit:
-            w(f"| — {label} (`{key}`) | {fmt_ns(crit[key])} | | | | |")
+            w(f"| — {label} (`{key}`) | {fmt_ns(crit[key])} | | | | | |")
     lo_all = crit.get("locomo_generate/box_5000_all_points")
     rss = None
     rss_path = work / "locomo-peak-rss.json"
     if rss_path.exists():
         rss = json.loads(rss_path.read_text())["peak_rss_bytes"]
     rss_txt = "—" if rss is None else f"{rss / 1e6:.0f} MB peak RSS of the bench process"
+    lo_scaled = "—"
+    if lo_all is not None and factor is not None and rss is not None:
+        t = lo_all / factor
+        lo_scaled = f"{fmt_ns(t)}: {yes_no(t <= 150e6 and rss <= 100e6)}"
     w(f"| LoCoMo, 5,000-point box, every point a candidate (`locomo_generate/box_5000_all_points`) "
       f"| {fmt_ns(lo_all)}; {rss_txt} | the authors' C++: 67.9 s and 15.3 GB for a 2,008-point "
       f"box, out of memory at 5,000 (fixed numbers, as issue 13 cites them) | "
       f"{'—' if lo_all is None else f'{lo_all / 67.9e9:.1e} (on 2.5x the points)'} | ≤ 150 ms "
       f"and ≤ 100 MB | "
-      f"{yes_no(None if lo_all is None or rss is None else (lo_all <= 150e6 and rss <= 100e6))} |")
+      f"{yes_no(None if lo_all is None or rss is None else (lo_all <= 150e6 and rss <= 100e6))} | "
+      f"{lo_scaled} |")
     lo8 = crit.get("locomo_generate/box_5000_candidates_8mm")
     w(f"| LoCoMo, 5,000-point box, 8 mm candidates (`locomo_generate/box_5000_candidates_8mm`) | "
-      f"{fmt_ns(lo8)} | | | ≤ 15 ms | {yes_no(None if lo8 is None else lo8 <= 15e6)} |")
+      f"{fmt_ns(lo8)} | | | ≤ 15 ms | {yes_no(None if lo8 is None else lo8 <= 15e6)} | "
+      f"{scaled_time(lo8, 15e6)} |")
     hg2 = crit.get("cue/p7_tick")
     w(f"| HG-2 cue per tick (`cue/p7_tick`) | {fmt_ns(hg2)} | | | ≤ 2 µs | "
-      f"{yes_no(None if hg2 is None else hg2 <= 2e3)} |")
+      f"{yes_no(None if hg2 is None else hg2 <= 2e3)} | {scaled_time(hg2, 2e3)} |")
     for pid, target in (("p7", 200), ("p1", None), ("p2", 50)):
         t = crit.get(f"trial/{pid}_20s_full_logging")
         rtf = None if t is None else 20e9 / t
@@ -256,17 +289,33 @@ def cmd_render(work, crit_root, report_path):
           f"(`trial/{pid}_20s_full_logging`) | {fmt_ns(t)} = "
           f"{'—' if rtf is None else f'{rtf:.0f}x'} real time | | | "
           f"{'—' if target is None else f'≥ {target}x'} | "
-          f"{'—' if target is None else yes_no(None if rtf is None else rtf >= target)} |")
+          f"{'—' if target is None else yes_no(None if rtf is None else rtf >= target)} | "
+          f"{scaled_rtf(t, target)} |")
     dec_path = work / "decode.json"
-    if dec_path.exists():
-        for row in json.loads(dec_path.read_text()):
-            name = pathlib.Path(row["file"]).name
-            ratio = row["python_secs"] / row["verify_secs"]
-            w(f"| `graspcue verify` of `{name}` ({row['messages']} messages) | "
-              f"{row['verify_secs'] * 1e3:.0f} ms (`dump`: {row['dump_secs'] * 1e3:.0f} ms) | "
-              f"Python `mcap-ros2-support` decoding every message: "
-              f"{row['python_secs'] * 1e3:.0f} ms | {ratio:.1f}x faster | ≥ 20x | "
-              f"{yes_no(ratio >= 20)} |")
+    decoded = json.loads(dec_path.read_text()) if dec_path.exists() else []
+    # Decoding alone, in-process (replay/benches/read.rs), against Python on the same file.
+    dec_all = crit.get("read/decode_all/task2-p2-seed6")
+    py_p2 = next((r for r in decoded if pathlib.Path(r["file"]).name == "task2-p2-seed6.mcap"), None)
+    if dec_all is not None and py_p2 is not None:
+        ratio = py_p2["python_secs"] * 1e9 / dec_all
+        w(f"| reading: scan, stream and decode every message of `task2-p2-seed6.mcap` "
+          f"(`read/decode_all`, {py_p2['messages']} messages) | {fmt_ns(dec_all)} | Python "
+          f"`mcap-ros2-support` decoding every message: {py_p2['python_secs'] * 1e3:.0f} ms | "
+          f"{ratio:.1f}x faster | ≥ 20x | {yes_no(ratio >= 20)} | (a ratio: no scaling) |")
+    for row in decoded:
+        name = pathlib.Path(row["file"]).name
+        ratio = row["python_secs"] / row["verify_secs"]
+        w(f"| `graspcue verify` of `{name}` ({row['messages']} messages: decode, and every "
+          f"figure recomputed) | "
+          f"{row['verify_secs'] * 1e3:.0f} ms (`dump`: {row['dump_secs'] * 1e3:.0f} ms) | "
+          f"Python `mcap-ros2-support` decoding every message: "
+          f"{row['python_secs'] * 1e3:.0f} ms | {ratio:.1f}x faster | ≥ 20x | "
+          f"{yes_no(ratio >= 20)} | (a ratio: no scaling) |")
+    w("")
+    w("`verify` is not a decoder: it re-plans the grasp pool (camera and LoCoMo, about 2 s here: "
+      "the whole time of the grasp log's verify), recomputes FK for every `/tf`, every cue (P2: "
+      "HG-1's path continuation every tick) and every cost, and compares. Against Python's "
+      "decoding alone, the fair figure is the reading row.")
     w("")
     notes = pathlib.Path(__file__).resolve().parent / "notes.md"
     if notes.exists():

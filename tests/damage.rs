@@ -128,6 +128,74 @@ fn flipped_bytes_never_invent_messages() {
     );
 }
 
+/// 1,000 single-byte flips of a trial log. Besides never inventing a message and reporting
+/// every loss, every message of the chunks before the flipped byte comes back (a flip loses at
+/// most what follows it): the messages the file cut at the damaged chunk's start (or, for a byte
+/// between chunks, at the previous chunk's end) gives, a cut that keeps whole chunks only.
+#[test]
+fn flipped_bytes_of_a_trial_log_lose_nothing_before_them() {
+    let bytes = std::fs::read("datasets/golden/task2-p1-seed2.mcap").unwrap();
+    let whole = read_bytes(&bytes);
+    assert!(whole.damage.is_empty());
+    let all: BTreeSet<Key> = keys(&whole).into_iter().collect();
+    // Chunk extents from the summary, read by the mcap crate (not by the reader under test).
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let mut chunks: Vec<(usize, usize)> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| {
+            let start = c.chunk_start_offset as usize;
+            (start, start + c.chunk_length as usize)
+        })
+        .collect();
+    chunks.sort_unstable();
+    assert!(chunks.len() >= 4, "only {} chunks", chunks.len());
+    let mut before_cut: std::collections::BTreeMap<usize, BTreeSet<Key>> = Default::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(56);
+    let (mut in_chunks, mut everything_back) = (0, 0);
+    for _ in 0..1000 {
+        let i = rng.random_range(0..bytes.len());
+        let flip: u8 = rng.random_range(1..=255);
+        // Where whole chunks end before the flipped byte.
+        let cut = chunks
+            .iter()
+            .filter(|(start, _)| *start <= i)
+            .next_back()
+            .map(|&(start, end)| if i < end { start } else { end })
+            .unwrap_or(0);
+        if chunks.iter().any(|&(s, e)| s <= i && i < e) {
+            in_chunks += 1;
+        }
+        let expected = before_cut
+            .entry(cut)
+            .or_insert_with(|| keys(&read_bytes(&bytes[..cut])).into_iter().collect());
+        let mut b = bytes.clone();
+        b[i] ^= flip;
+        let got = read_bytes(&b);
+        let what = format!("byte {i} ^ {flip:#04x}");
+        check_subset(&all, &got, &what);
+        let got_keys: BTreeSet<Key> = keys(&got).into_iter().collect();
+        let missing = expected.difference(&got_keys).count();
+        assert_eq!(
+            missing,
+            0,
+            "{what}: {missing} of the {} messages before the damage (cut at {cut}) lost",
+            expected.len()
+        );
+        if got.messages.len() < whole.messages.len() {
+            assert!(
+                !got.damage.is_empty(),
+                "{what}: messages lost without a damage report"
+            );
+        } else {
+            everything_back += 1;
+        }
+    }
+    // Most of the file is chunks, and most flips outside them (indexes, summary) lose nothing.
+    assert!(in_chunks > 800, "{in_chunks} of 1000 flips inside chunks");
+    eprintln!("{in_chunks} of 1000 flips inside chunks; {everything_back} gave every message back");
+}
+
 #[test]
 fn the_tools_survive_a_truncated_log() {
     let bytes = std::fs::read("datasets/golden/task1-p7-seed18.mcap").unwrap();
