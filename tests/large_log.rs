@@ -10,8 +10,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-/// Simulated seconds of the trial (about 0.2 MB of log per second): 600 in CI, or
-/// `GRASPCUE_LARGE_LOG_SECS` (10,000 gives the 2 GB log of the README's figures).
+/// Simulated seconds of the trial (about 0.53 MB of log per second): 600 in CI, or
+/// `GRASPCUE_LARGE_LOG_SECS` (4,000 gives the 2 GB log of the README's figures).
 fn trial_secs() -> f64 {
     match std::env::var("GRASPCUE_LARGE_LOG_SECS") {
         Ok(v) => v

@@ -346,18 +346,42 @@ fn check_gradient(file: &str, s: &Scenario, nominal: &GraspEvaluation, grasp: &I
         err <= 1e-4,
         "{file}: relative error {err:e}\nanalytic {analytic}\nfinite differences {fd}"
     );
-    // The base-frame gradient is the object-frame one rotated by the object's orientation.
-    let r = nominal.samples[0].world_from_com.rotation;
-    let gt = r * Vector3::new(analytic[0], analytic[1], analytic[2]);
+    // The base-frame gradient, both halves, by its own central differences: the grasp
+    // perturbed in world axes (a shift of the TCP, then a small rotation about the TCP in world
+    // axes, applied on the left of its world orientation), independently of how
+    // `gradient_in_base` rotates the object-frame gradient.
+    let world_from_com = nominal.samples[0].world_from_com;
+    let world_from_grasp = world_from_com * grasp;
+    let mut fd_base = Vector6::zeros();
+    for i in 0..6 {
+        let mut e = Vector6::zeros();
+        e[i] = h;
+        let at = |e: &Vector6<f64>| {
+            let moved = Isometry3::from_parts(
+                Translation3::from(
+                    world_from_grasp.translation.vector + Vector3::new(e[0], e[1], e[2]),
+                ),
+                UnitQuaternion::from_scaled_axis(Vector3::new(e[3], e[4], e[5]))
+                    * world_from_grasp.rotation,
+            );
+            continued_cost(s, nominal, &(world_from_com.inverse() * moved))
+        };
+        fd_base[i] = (at(&e) - at(&-e)) / (2.0 * h);
+    }
+    let base = nominal.cost.gradient_base;
+    let err_base = (base - fd_base).norm() / base.norm();
     assert!(
-        (Vector3::new(
-            nominal.cost.gradient_base[0],
-            nominal.cost.gradient_base[1],
-            nominal.cost.gradient_base[2]
-        ) - gt)
-            .norm()
-            < 1e-9 * analytic.norm()
+        err_base <= 1e-4,
+        "{file}: base-frame gradient, relative error {err_base:e}\nanalytic {base}\nfinite differences in world axes {fd_base}"
     );
+    for (half, range) in [("translational", 0..3), ("rotational", 3..6)] {
+        let a = base.rows(range.start, 3).norm();
+        let d = (base - fd_base).rows(range.start, 3).norm();
+        assert!(
+            a > 0.0 && d <= 1e-4 * a.max(1e-3 * base.norm()),
+            "{file}: the {half} half of the base-frame gradient: |analytic| {a:e}, |difference| {d:e}"
+        );
+    }
 }
 
 #[test]
