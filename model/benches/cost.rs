@@ -7,8 +7,13 @@
 //! and its gradient) while the hand moves 0.1 mm between ticks, as it does at 1 kHz.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use graspcue_model::cost::{path_cost, CostParams};
-use graspcue_model::panda::{Data, IkOptions, Jacobian, JointVector, Model};
+use graspcue_model::cost::{
+    configuration_cost, configuration_cost_portable, path_cost, CostParams,
+};
+use graspcue_model::panda::{fk, Data, IkOptions, Jacobian, JointVector, Model};
+use graspcue_model::scene::Polytope as Obstacle;
+
+type CostFn = fn(&Model, &Data, &[Obstacle], f64, Option<&mut JointVector>, &mut [f64]) -> f64;
 use graspcue_model::post_grasp::{continue_path, post_grasp_path, PathOptions};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
 use graspcue_model::scene::Polytope;
@@ -85,6 +90,46 @@ fn bench(c: &mut Criterion) {
             .gradient_object
         })
     });
+    // eq. (2) with its gradient at the path's 50 configurations: the dispatched build (AVX2 on
+    // a CPU that has it) against the portable one, same inputs, same run.
+    let fks: Vec<Data> = path
+        .q
+        .iter()
+        .map(|q| {
+            let mut d = Data::new(&model);
+            fk(&model, &mut d, q);
+            d
+        })
+        .collect();
+    for (name, f) in [
+        (
+            "h+dh_dq/50_configurations/dispatched",
+            configuration_cost as CostFn,
+        ),
+        (
+            "h+dh_dq/50_configurations/portable",
+            configuration_cost_portable as CostFn,
+        ),
+    ] {
+        let mut nearest = vec![f64::INFINITY; obstacles.len()];
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let mut total = 0.0;
+                for d in &fks {
+                    let mut g = JointVector::zeros();
+                    total += f(
+                        &model,
+                        d,
+                        black_box(&obstacles),
+                        params.delta_m,
+                        Some(&mut g),
+                        &mut nearest,
+                    ) + g[0];
+                }
+                total
+            })
+        });
+    }
     let shifted = Isometry3::from_parts(Translation3::new(0.002, -0.001, 0.0), grasp.rotation);
     let options = IkOptions {
         restarts: 0,

@@ -64,8 +64,43 @@ const LANES: usize = 8;
 /// `d̂ = a·p - b` as nalgebra's `dot`, `d += 2 d̂` and `∂d/∂p += 2 a` where `d̂ > 0`; per
 /// obstacle `1/(d + δ)` and `∂h/∂p -= ∂d/∂p /(d + δ)²`); `h` adds each point's sum over the
 /// obstacles in body-point order, so with one obstacle (every shipped scenario) the result is
-/// bit for bit the point-by-point loop's (`tests` keep that loop as the reference).
+/// bit for bit the point-by-point loop's (`tests` keep that loop as the reference). On a CPU
+/// with AVX2 the same operations run as an AVX2 build (`avx2_dispatch!`: four lanes per
+/// instruction instead of two, no fused multiply-add, so the same bits).
 pub fn configuration_cost(
+    model: &Model,
+    data: &Data,
+    obstacles: &[Polytope],
+    delta_m: f64,
+    gradient_q: Option<&mut JointVector>,
+    nearest: &mut [f64],
+) -> f64 {
+    crate::panda::avx2_dispatch!(configuration_cost_impl(
+        model: &Model,
+        data: &Data,
+        obstacles: &[Polytope],
+        delta_m: f64,
+        gradient_q: Option<&mut JointVector>,
+        nearest: &mut [f64],
+    ) -> f64)
+}
+
+/// [`configuration_cost`] always in the portable (SSE2) build, never the AVX2 one: the same
+/// bits, for the benchmark that measures what the AVX2 build gains.
+#[doc(hidden)]
+pub fn configuration_cost_portable(
+    model: &Model,
+    data: &Data,
+    obstacles: &[Polytope],
+    delta_m: f64,
+    gradient_q: Option<&mut JointVector>,
+    nearest: &mut [f64],
+) -> f64 {
+    configuration_cost_impl(model, data, obstacles, delta_m, gradient_q, nearest)
+}
+
+#[inline(always)]
+fn configuration_cost_impl(
     model: &Model,
     data: &Data,
     obstacles: &[Polytope],

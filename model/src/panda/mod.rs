@@ -40,6 +40,7 @@ macro_rules! avx2_dispatch {
         $imp($($arg),*)
     }};
 }
+pub(crate) use avx2_dispatch;
 
 mod dynamics;
 mod geometry;
