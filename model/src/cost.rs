@@ -75,7 +75,7 @@ pub fn configuration_cost(
     gradient_q: Option<&mut JointVector>,
     nearest: &mut [f64],
 ) -> f64 {
-    crate::panda::avx2_dispatch!(configuration_cost_impl(
+    crate::panda::avx2_dispatch!(configuration_cost_portable(
         model: &Model,
         data: &Data,
         obstacles: &[Polytope],
@@ -85,22 +85,12 @@ pub fn configuration_cost(
     ) -> f64)
 }
 
-/// [`configuration_cost`] always in the portable (SSE2) build, never the AVX2 one: the same
-/// bits, for the benchmark that measures what the AVX2 build gains.
+/// [`configuration_cost`] in the portable (SSE2) build, never the AVX2 one: the same bits
+/// (inlined into the AVX2 build by the dispatch), public for the benchmark that measures what
+/// the AVX2 build gains.
 #[doc(hidden)]
-pub fn configuration_cost_portable(
-    model: &Model,
-    data: &Data,
-    obstacles: &[Polytope],
-    delta_m: f64,
-    gradient_q: Option<&mut JointVector>,
-    nearest: &mut [f64],
-) -> f64 {
-    configuration_cost_impl(model, data, obstacles, delta_m, gradient_q, nearest)
-}
-
 #[inline(always)]
-fn configuration_cost_impl(
+pub fn configuration_cost_portable(
     model: &Model,
     data: &Data,
     obstacles: &[Polytope],

@@ -8,10 +8,7 @@
 
 use crate::ReplayError;
 use graspcue_log::dump::format_time;
-use graspcue_log::mcap_read::{
-    op, AttachmentRecord, ChannelInfo, LogContents, LogIndex, LogReader, MetadataRecord,
-    SchemaInfo, Statistics, MAGIC,
-};
+use graspcue_log::mcap_read::{op, LogIndex, LogReader, MAGIC};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::io::{Read, Seek, SeekFrom};
@@ -102,80 +99,14 @@ pub fn info(path: &Path) -> Result<Info, ReplayError> {
     Ok(info_of_index(path, reader.index(), &compression))
 }
 
-/// Describes already read contents; `compression` as from [`chunk_compressions`].
-pub fn info_of(path: &Path, log: &LogContents, compression: &BTreeMap<String, u64>) -> Info {
-    let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
-    for m in &log.messages {
-        *counts.entry(m.channel_id).or_default() += 1;
-    }
-    describe(
-        path,
-        Parts {
-            profile: &log.profile,
-            library: &log.library,
-            schemas: &log.schemas,
-            channels: &log.channels,
-            metadata: &log.metadata,
-            attachments: &log.attachments,
-            statistics: &log.statistics,
-            chunks_ok: log.chunks_ok,
-            damage: &log.damage,
-            start_nanos: log.messages.iter().map(|m| m.log_time).min(),
-            end_nanos: log.messages.iter().map(|m| m.log_time).max(),
-            message_count: log.messages.len() as u64,
-            counts: &counts,
-        },
-        compression,
-    )
-}
-
 /// Describes a scanned log; `compression` as from [`chunk_compressions`].
 pub fn info_of_index(path: &Path, log: &LogIndex, compression: &BTreeMap<String, u64>) -> Info {
-    describe(
-        path,
-        Parts {
-            profile: &log.profile,
-            library: &log.library,
-            schemas: &log.schemas,
-            channels: &log.channels,
-            metadata: &log.metadata,
-            attachments: &log.attachments,
-            statistics: &log.statistics,
-            chunks_ok: log.chunks_ok,
-            damage: &log.damage,
-            start_nanos: log.message_start_time,
-            end_nanos: log.message_end_time,
-            message_count: log.message_count,
-            counts: &log.channel_message_counts,
-        },
-        compression,
-    )
-}
-
-/// What `info` shows of a log, however it was read.
-struct Parts<'a> {
-    profile: &'a Option<String>,
-    library: &'a Option<String>,
-    schemas: &'a BTreeMap<u16, SchemaInfo>,
-    channels: &'a BTreeMap<u16, ChannelInfo>,
-    metadata: &'a [MetadataRecord],
-    attachments: &'a [AttachmentRecord],
-    statistics: &'a Option<Statistics>,
-    chunks_ok: u64,
-    damage: &'a graspcue_log::mcap_read::DamageReport,
-    start_nanos: Option<u64>,
-    end_nanos: Option<u64>,
-    message_count: u64,
-    counts: &'a BTreeMap<u16, u64>,
-}
-
-fn describe(path: &Path, log: Parts<'_>, compression: &BTreeMap<String, u64>) -> Info {
-    let (start_nanos, end_nanos) = (log.start_nanos, log.end_nanos);
+    let (start_nanos, end_nanos) = (log.message_start_time, log.message_end_time);
     let duration_secs = match (start_nanos, end_nanos) {
         (Some(s), Some(e)) => (e - s) as f64 * 1e-9,
         _ => 0.0,
     };
-    let counts = log.counts;
+    let counts = &log.channel_message_counts;
     struct Acc<'a> {
         schemas: BTreeSet<&'a str>,
         encodings: BTreeSet<&'a str>,
