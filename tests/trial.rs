@@ -387,6 +387,71 @@ fn p8_and_p9_guide_to_the_reranked_best_with_hysteresis() {
     }
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Seed 001: guidance "diminishes problems associated with the spatial awareness caused due to
+/// lack of direct depth perception" and reduces task time against unassisted teleoperation.
+/// In the clutter scene the operator watches through a camera and misjudges depth
+/// (`[operator] depth_error_ratio`); without cues they reach for the can from the top (the
+/// intuitive grasp), with P8 the guidance toward the re-ranked best pulls the hand onto its
+/// path. Over 20 seeds, among the trials that reach a grasp, P8's median hand path and median
+/// time to grasp are both below P1's.
+#[test]
+fn clutter_p8_reaches_a_grasp_with_a_shorter_hand_path_than_p1() {
+    let scenario = load("clutter.toml");
+    assert!(scenario.trial.operator.depth_error_ratio > 0.0);
+    let mut paths = std::collections::BTreeMap::new();
+    let mut times = std::collections::BTreeMap::new();
+    // One thread per policy (each trial is serial and seeded, so the order does not matter).
+    let results: Vec<(PolicyId, Vec<TrialResult>)> = std::thread::scope(|s| {
+        let handles: Vec<_> = [PolicyId::P1, PolicyId::P8]
+            .into_iter()
+            .map(|policy| {
+                let scenario = &scenario;
+                s.spawn(move || {
+                    let runs = (1..=20)
+                        .map(|seed| {
+                            let out = out_dir().join(format!("clutter-{policy}-{seed}.mcap"));
+                            run(scenario, policy, seed, &out)
+                        })
+                        .collect();
+                    (policy, runs)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (policy, runs) in results {
+        let (mut path, mut time) = (Vec::new(), Vec::new());
+        for r in runs {
+            if let (Some(_), Some(t)) = (&r.grasp, r.time_to_grasp_secs) {
+                assert!(r.hand_path_m.is_finite() && r.hand_path_m > 0.3, "{r:?}");
+                path.push(r.hand_path_m);
+                time.push(t);
+            }
+        }
+        assert!(path.len() >= 15, "{policy}: {} grasps in 20", path.len());
+        paths.insert(policy, median(path));
+        times.insert(policy, median(time));
+    }
+    assert!(
+        paths[&PolicyId::P8] < paths[&PolicyId::P1],
+        "median hand path to a grasp, m: {paths:?}"
+    );
+    assert!(
+        times[&PolicyId::P8] < times[&PolicyId::P1],
+        "median time to grasp, s: {times:?}"
+    );
+}
+
 #[test]
 fn task2_p9_collides_less_often_than_p8() {
     // P9 weights seed 001's re-ranking by the post-grasp cost, so its guidance leads to grasps

@@ -498,7 +498,7 @@ impl Validator<'_> {
         }
     }
 
-    fn finite(&self, field: &str, v: &[f64]) -> Result<(), ScenarioError> {
+    pub(crate) fn finite(&self, field: &str, v: &[f64]) -> Result<(), ScenarioError> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(())
         } else {
@@ -921,6 +921,12 @@ impl Scenario {
             },
             &grasps,
         )?;
+        // The operator watches through the first camera view unless told otherwise.
+        if trial.operator.eye_m.is_none() {
+            trial.operator.eye_m = cameras
+                .first()
+                .map(|c| c.world_from_camera.translation.vector);
+        }
         let rerank_distance = match file.locomo.rerank_distance {
             RerankDistance::Translation => DistanceKind::Translation,
             RerankDistance::DualQuaternion => DistanceKind::DualQuaternion,

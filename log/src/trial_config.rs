@@ -52,6 +52,8 @@
 //! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //! max_lead_m = 0.05                   # ... and puts the reference at most this far past the aim
+//! depth_error_ratio = 0.0             # depth misjudgement along the line of sight, per movement
+//! # eye_m = [1.05, 0.0, 0.55]         # the viewpoint (default: the first [[camera.views]])
 //!
 //! [policy.hg1]                        # HG-1, P2-P6 (seed 000 eqs. (3)-(6), (12))
 //! km = 0.01                           # K_m of eq. (6): N per unit of dH/dp
@@ -190,9 +192,12 @@ section! {
         settle_speed_m_per_s: f64 => positive_one,
         correction_gain: f64 => positive_one,
         max_lead_m: f64 => non_negative_one,
+        depth_error_ratio: f64 => non_negative_one,
     } extra {
         /// A `[[grasps]]` name: the first target is the pool candidate nearest it.
         intuitive_grasp: Option<String>,
+        /// Where the operator views the scene from, m (default: the first camera view).
+        eye_m: Option<[f64; 3]>,
     }
 }
 
@@ -411,6 +416,10 @@ pub(crate) fn trial_setup(
     if let Some(o) = s.operator {
         o.check(v, "operator")?;
         o.apply(&mut operator);
+        if let Some(eye) = &o.eye_m {
+            v.finite("operator.eye_m", eye)?;
+            operator.eye_m = Some((*eye).into());
+        }
         if let Some(name) = &o.intuitive_grasp {
             intuitive_grasp =
                 Some(grasps.iter().position(|g| &g.name == name).ok_or_else(|| {

@@ -20,6 +20,11 @@
 //!   nearest the force's line through the hand); a target the cue steered them away from is
 //!   not taken again.
 //!   Within `commit_distance_m` of the target the operator no longer re-targets.
+//! - **Depth perception**: through a camera view the part of an error along the line of sight
+//!   is misjudged; each planned movement scales it by `1 + e`, `e ~ N(0, depth_error_ratio)`.
+//!   The error shrinks with the distance left, so it costs corrective submovements, not
+//!   accuracy (seed 001: guidance diminishes "problems associated with the spatial awareness
+//!   caused due to lack of direct depth perception").
 //! - **Corrections** are planned once the seen hand has settled (slower than
 //!   `settle_speed_m_per_s`), so the lag of a moving hand is not mistaken for an error.
 //! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
@@ -93,6 +98,14 @@ pub struct OperatorParams {
     pub correction_gain: f64,
     /// The furthest a correction puts the reference from the aim, m.
     pub max_lead_m: f64,
+    /// Depth misjudgement: each planned movement scales the part of the seen error along the
+    /// line of sight (from `eye_m` through the hand) by `1 + e`, `e` normal with this standard
+    /// deviation (0: perfect depth perception). Seed 001 names the "lack of direct depth
+    /// perception" of teleoperation through camera views as what its guidance diminishes.
+    pub depth_error_ratio: f64,
+    /// Where the operator views the scene from (world frame, m); the scenario's first camera
+    /// view unless `[operator] eye_m` says otherwise.
+    pub eye_m: Option<Vector3<f64>>,
 }
 
 impl Default for OperatorParams {
@@ -125,6 +138,8 @@ impl Default for OperatorParams {
             settle_speed_m_per_s: 0.05,
             correction_gain: 0.8,
             max_lead_m: 0.05,
+            depth_error_ratio: 0.0,
+            eye_m: None,
         }
     }
 }
@@ -348,7 +363,17 @@ impl Operator {
         let aim = self.aim(self.stage, seen);
         let now = self.movement.at(time_secs).world_from_ref;
         let gain = self.params.correction_gain;
-        let shift = (aim.translation.vector - seen.translation.vector) * gain;
+        let mut error = aim.translation.vector - seen.translation.vector;
+        if let (Some(eye), true) = (self.params.eye_m, self.params.depth_error_ratio > 0.0) {
+            let sight = seen.translation.vector - eye;
+            let range = sight.norm();
+            if range > 1e-9 {
+                let u = sight / range;
+                let misjudged = standard_normal(rng) * self.params.depth_error_ratio;
+                error += u * (error.dot(&u) * misjudged);
+            }
+        }
+        let shift = error * gain;
         let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis() * gain;
         let amplitude = shift.norm();
         let angle = turn.norm();
@@ -691,6 +716,71 @@ mod tests {
             "{t}"
         );
         assert_eq!(op.target_index(), Some(2));
+    }
+
+    /// The goal of the movement `op` plans from a hand seen at `hand` (at rest, reference
+    /// there too) toward a target at `target`, and the operator's rng after it.
+    fn planned_goal(
+        params: OperatorParams,
+        hand: Vector3<f64>,
+        target: Vector3<f64>,
+        seed: u64,
+    ) -> Vector3<f64> {
+        let down = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0);
+        let start = Isometry3::from_parts(Translation3::from(hand), down);
+        let mut op = Operator::new(
+            params,
+            vec![target_at(target.x, target.y, target.z)],
+            0,
+            start,
+            1e-3,
+        );
+        op.stage = Stage::Grasp;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        op.plan(0.0, &start, &mut rng);
+        op.movement.end.translation.vector
+    }
+
+    #[test]
+    fn depth_misjudgement_scales_only_the_error_along_the_line_of_sight() {
+        let eye = Vector3::new(1.0, 0.0, 0.5);
+        let hand = Vector3::new(0.5, 0.0, 0.5);
+        let params = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            correction_gain: 1.0,
+            max_lead_m: 1.0,
+            depth_error_ratio: 0.3,
+            eye_m: Some(eye),
+            ..OperatorParams::default()
+        };
+        // Across the line of sight (y, z here) the error is seen exactly.
+        for seed in 0..20 {
+            let target = hand + Vector3::new(0.0, 0.1, -0.05);
+            let goal = planned_goal(params, hand, target, seed);
+            assert!((goal - target).norm() < 1e-12, "{goal:?} vs {target:?}");
+        }
+        // Along it (x here) the movement is scaled by 1 + e, e ~ N(0, 0.3): the goals' spread,
+        // relative to the 0.1 m error, is the ratio; across it nothing moves.
+        let n = 4000;
+        let target = hand + Vector3::new(-0.1, 0.0, 0.0);
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for seed in 0..n {
+            let goal = planned_goal(params, hand, target, seed);
+            assert!(goal.y.abs() < 1e-12 && (goal.z - hand.z).abs() < 1e-12);
+            let scale = (goal.x - hand.x) / (target.x - hand.x);
+            sum += scale;
+            sum2 += scale * scale;
+        }
+        let mean = sum / n as f64;
+        let sd = (sum2 / n as f64 - mean * mean).sqrt();
+        assert!((mean - 1.0).abs() < 0.03, "mean scale {mean}");
+        assert!((sd - 0.3).abs() < 0.02, "sd {sd}");
+        // Without the error (the default), the goal is the target exactly, for any view.
+        let exact = OperatorParams {
+            depth_error_ratio: 0.0,
+            ..params
+        };
+        assert!((planned_goal(exact, hand, target, 1) - target).norm() < 1e-12);
     }
 
     #[test]
