@@ -1,7 +1,8 @@
 //! The recorder's real-time factor: one 20 s Task II trial at 1 kHz (20,000 ticks) with full
 //! logging (joint states, cue, intent, /tf, series, zstd MCAP), on one core. Targets: at least
-//! 200x real time for P7 (a median of at most 100 ms per trial) and 20x for P2, whose HG-1
-//! update (the whole post-grasp path, H and its gradient) runs every tick (at most 1 s).
+//! 200x real time for P7 (a median of at most 100 ms per trial), 20x for P2, whose HG-1
+//! update (the whole post-grasp path, H and its gradient) runs every tick (at most 1 s), and
+//! 100x for P8, whose eq. (13) re-ranking of the whole pool runs every tick (at most 200 ms).
 //!
 //! The plan (cameras, LoCoMo pool, offline costs) and the log header are built once, outside
 //! the measured closure; each iteration creates the log (header included), runs the trial and
@@ -99,7 +100,7 @@ fn bench(c: &mut Criterion) {
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(20));
-    for id in [PolicyId::P7, PolicyId::P1, PolicyId::P2] {
+    for id in [PolicyId::P7, PolicyId::P1, PolicyId::P2, PolicyId::P8] {
         let policy = scenario.trial.policy(id).unwrap();
         let header = header(&scenario, &path, &plan, &policy, SEED);
         // One run outside the measurement: the trial is the whole 20 s reach, fully logged.
