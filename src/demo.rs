@@ -53,13 +53,19 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         );
         logs.push(log);
     }
-    // Trials: seed 000's tasks (the scenarios naming an intuitive grasp), every policy built so
-    // far, a few seeds, as one parallel study.
+    // Trials: seed 000's Tasks I and II, every policy, a few seeds, as one parallel study (the
+    // clutter scene has its own behaviour test; `graspcue study` runs it).
     let stop = crate::interrupt_flag();
     let mut trial_scenarios = Vec::new();
     for file in &files {
+        let is_task = file
+            .file_name()
+            .is_some_and(|n| n == "task1.toml" || n == "task2.toml");
+        if !is_task {
+            continue;
+        }
         let scenario = Scenario::load(file)?;
-        if scenario.trial.intuitive_grasp.is_some() && scenario.task.is_some() {
+        if scenario.task.is_some() {
             trial_scenarios.push((scenario, file.clone()));
         }
     }
