@@ -357,8 +357,17 @@ fn hg1_logs_its_online_cost_with_the_cues_on_wall_clock_times() {
         report.contains(&format!("cost updates    {}", online.len())),
         "{report}"
     );
-    // One update per cue, at the cue's (wall-clock) log time.
-    assert_eq!(online.len(), cues.len());
+    // HG-1 updates at the seed's 5 Hz: at the first cue, then at the first cue at least 0.2 s
+    // (less half a microsecond of rounding slack) after the previous update, at the cue's
+    // (wall-clock) log time.
+    let mut want = Vec::new();
+    for t in cues.keys() {
+        if want.last().is_none_or(|last: &u64| t - last >= 200_000_000 - 500) {
+            want.push(*t);
+        }
+    }
+    assert!(want.len() > 1 && want.len() < cues.len());
+    assert_eq!(online.iter().map(|(t, _)| *t).collect::<Vec<_>>(), want);
     for (t, h) in &online {
         assert!(*t >= t0 && cues.contains_key(t), "{t}");
         assert!(!h.is_nan(), "{t}: {h}");

@@ -135,7 +135,8 @@ fn an_informative_torque_or_target_changed_on_one_tick_is_caught() {
         &golden("task1-p7-seed18.mcap"),
         &dst,
         "/cue",
-        |k, _| k == 1234,
+        // The first tick after 1234 with a torque to change.
+        |k, c: &Cue| k >= 1234 && c.informative_torques_nm[3].abs() > 0.1,
         |c| c.informative_torques_nm[3] *= 1.0 + 1e-6,
     );
     let (code, out) = verify(&dst);

@@ -40,7 +40,7 @@
 //! | `/grasps/candidates` | `geometry_msgs/msg/PoseArray` | on change | latched | teleop pool poses `r x_g` (same order as the ranking) |
 //! | `/grasps/ranking` | `graspcue_msgs/msg/GraspRanking` | on change | latched | pool with `R`, `R'`, `H`, class, collides, selected; raw count |
 //! | `/scene/markers` | `visualization_msgs/msg/MarkerArray` | on change | latched | table, obstacles, objects as markers |
-//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and shaped cue, informative torques, zone, `f`, `alpha`, `d_e`, `d_u`, target (during the reach) |
+//! | `/cue` | `graspcue_msgs/msg/Cue` | every tick | volatile | raw and rendered cue, informative torques (rendered), zone, `f`, `alpha`, `d_e`, `d_u`, target, P7's `q_d`, saturation (during the reach) |
 //! | `/cue/wrench` | `geometry_msgs/msg/WrenchStamped` | 100 Hz | volatile | shaped cue as a wrench at the hand, TCP frame (plots, arrows; during the reach, `[log] series_period_secs`) |
 //! | `/cost` | `graspcue_msgs/msg/Cost` | each policy update | volatile | `H`, gradient, nearest distances: every pool candidate at the start (offline), the grasp as made |
 //! | `/operator/intent` | `graspcue_msgs/msg/OperatorIntent` | 100 Hz | volatile | operator target, phase, hand reference, re-target count (during the reach, `[log] series_period_secs`) |

@@ -732,9 +732,10 @@ pub mod graspcue_msgs {
             pub policy: String,
             /// Cue before shaping: force N (x, y, z), torque N m (x, y, z).
             pub cue_raw: [f64; 6],
-            /// Cue after shaping (eq. 12 for P3–P6, zone scaling for P7), same units.
+            /// The cue the master renders: after shaping (eq. 12 for P3–P6, zone scaling for
+            /// P7) and saturation, same units.
             pub cue_shaped: [f64; 6],
-            /// Informative joint torques, N m, joints 1–7.
+            /// Informative joint torques the master renders, N m, joints 1–7.
             pub informative_torques_nm: [f64; 7],
             /// Zone of seed 000 eq. (11): one of the `ZONE_*` constants.
             pub zone: u8,
@@ -742,13 +743,17 @@ pub mod graspcue_msgs {
             pub f: f64,
             /// Repulsion shaping `alpha(d_u)` of eq. (10).
             pub alpha: f64,
-            /// Distance to the nearest desired grasp, m; -1 when there is none (a log holds no
-            /// NaN or infinity).
+            /// P7: distance to the initial nearest desired grasp (eq. 11); P8/P9: to the
+            /// target, m; -1 when there is none (a log holds no NaN or infinity).
             pub d_e_m: f64,
             /// Distance to the nearest undesired grasp, m; -1 when there is none.
             pub d_u_m: f64,
             /// Target grasp candidate index, -1 when none.
             pub target_grasp: i32,
+            /// P7's `q_d` of eq. (9) this tick, rad (empty when none).
+            pub q_desired_rad: Vec<f64>,
+            /// The factor the cue was scaled by to stay within the master's limits.
+            pub saturation: f64,
         }
     }
 

@@ -548,8 +548,9 @@ impl Validator<'_> {
         self.within(field, x, 0.0, 1.0)
     }
 
-    pub(crate) fn cosine(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
-        self.within(field, x, -1.0, 1.0)
+    /// A fraction: 0 to 1.
+    pub(crate) fn fraction(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, 0.0, 1.0)
     }
 }
 
@@ -1001,6 +1002,10 @@ impl Scenario {
                     .map(|o| o.polytope.clone())
                     .collect(),
                 cost: self.cost,
+                contact: Some(graspcue_model::teleop::hg1::ContactTask {
+                    scene: self.scene.clone(),
+                    object: task.object,
+                }),
             },
         ))
     }

@@ -134,9 +134,11 @@ macro_rules! msg_text {
             "string policy\n",
             "# Cue before shaping: force N (x, y, z) then torque N m (x, y, z), robot base frame.\n",
             "float64[6] cue_raw\n",
-            "# Cue after shaping (seed 000 eq. 12 for P3-P6, zone scaling for P7), same units.\n",
+            "# Cue the master renders: after shaping (seed 000 eq. 12 for P3-P6, zone scaling for\n",
+            "# P7) and saturation (joint torque limits, the display's force limit), same units.\n",
             "float64[6] cue_shaped\n",
-            "# Informative joint torques of the master, N m, joints 1-7 (no dynamics compensation).\n",
+            "# Informative joint torques the master renders, N m, joints 1-7 (no dynamics\n",
+            "# compensation).\n",
             "float64[7] informative_torques_nm\n",
             "# Zone of seed 000 eq. 11, one of the ZONE_ constants.\n",
             "uint8 zone\n",
@@ -144,12 +146,18 @@ macro_rules! msg_text {
             "float64 f\n",
             "# Repulsion shaping alpha(d_u) of eq. 10.\n",
             "float64 alpha\n",
-            "# Distance from the hand to the nearest desired grasp, m.\n",
+            "# P7: distance from the hand to its initial nearest desired grasp (eq. 11), m; P8/P9:\n",
+            "# to the target; -1 when none.\n",
             "float64 d_e_m\n",
             "# Distance from the hand to the nearest undesired grasp, m.\n",
             "float64 d_u_m\n",
             "# Index of the target grasp candidate, -1 when none.\n",
-            "int32 target_grasp\n"
+            "int32 target_grasp\n",
+            "# P7: the desired configuration q_d of eq. 9 this tick (blended toward a new target),\n",
+            "# rad, joints 1-7; empty for the other policies or without a target.\n",
+            "float64[] q_desired_rad\n",
+            "# Factor the cue was scaled by to stay within the master's limits (1: not scaled).\n",
+            "float64 saturation\n"
         )
     };
     (Cost) => {

@@ -15,6 +15,7 @@
 //! tracking_kp_per_s2 = 2500.0         # slave's computed-torque tracking gains
 //! tracking_kd_per_s = 100.0
 //! joint_damping_nm_s_per_rad = 2.0    # the master controller's joint damping
+//! max_cue_force_n = 30.0              # the cue-force limit of the master as a haptic display
 //! # kind = "impedance"                # seed 001: 6-DoF impedance device, Cartesian coupling
 //! # mass_kg = 0.4, inertia_kg_m2 = 0.002, damping_n_s_per_m = 2.0, damping_nm_s_per_rad = 0.02,
 //! # workspace_scale = 1.5, max_force_n = 30.0, max_torque_nm = 3.0,
@@ -44,11 +45,14 @@
 //! grasp_tolerance_rad = 0.15
 //! still_speed_m_per_s = 0.02          # ... and nearly still
 //! still_angular_speed_rad_per_s = 0.2
-//! retarget_force_n = 1.5              # re-target when the cue pushes elsewhere this hard ...
-//! retarget_dwell_secs = 0.3           # ... for this long
-//! retarget_min_cosine = 0.0           # the new target lies within acos(this) of the cue
-//! max_retargets = 8
-//! commit_distance_m = 0.02            # no re-targeting this close to the target
+//! retarget_force_n = 1.5              # adopt the cue's target when it pushes elsewhere this hard ...
+//! retarget_dwell_secs = 0.3           # ... for this long / cue_compliance
+//! cue_compliance = 0.5                # 0 ignores cues ... 1 yields and adopts readily
+//! hick_b_secs_per_bit = 0.15          # decision time b log2(n + 1) for n grasp alternatives
+//! force_detection_n = 0.5             # below this a cue is not felt (HG-2: "arrived")
+//! stall_secs = 2.0                    # no progress this long: back off and re-plan ...
+//! stall_progress_m = 0.01             # ... progress that counts
+//! commit_distance_m = 0.02            # no re-targeting (and no stall) this close to the target
 //! settle_speed_m_per_s = 0.05         # corrections wait until the seen hand is this slow
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //! max_lead_m = 0.05                   # ... and puts the reference at most this far past the aim
@@ -59,7 +63,11 @@
 //! km = 0.01                           # K_m of eq. (6): N per unit of dH/dp
 //! damping_n_s_per_m = 5.0             # B of eq. (6)
 //! damping_nm_s_per_rad = 0.2
-//! d1_m = 0.2                          # fade-in by the hand's distance to the object (eq. (11)'s form)
+//! update_period_secs = 0.2            # seed 000: 5 Hz, the cue held between updates (0: every tick)
+//! velocity_floor_m_per_s = 0.02      # P5/P6 project on the velocity only above this speed
+//! fade_in = false                     # fade-in by the hand's distance to the object (not in the seed)
+//! p6_reading = "cancel"               # eq. (12)'s symbol; "negate": the text's reading
+//! d1_m = 0.2                          # the fade-in's eq. (11) form
 //! d2_m = 0.3
 //! sigma_per_m2 = 500.0
 //! ik_iterations = 3                   # Gauss-Newton steps per sample and tick
@@ -73,15 +81,17 @@
 //! cost_weight = 30.0                  # P9: R'' = R' / (1 + w H_normalised)
 //!
 //! [policy.p7]                         # HG-2 (seed 000 eqs. (9)-(11))
-//! kp_nm_per_rad = 4.0
+//! reading = "literal"                 # alpha x PD, eq. (9) as written; or "attraction_plus_repulsion"
+//! kp_nm_per_rad = 4.0                 # (N m^2/rad in the literal reading: alpha is 1/m)
 //! kv_nm_s_per_rad = 0.8
-//! kr_nm = 0.2                         # repulsion gain (k_r alpha is a force)
+//! kr_nm = 0.2                         # repulsion gain of the second reading (k_r alpha is a force)
 //! d_r_m = 0.05                        # eq. (10)
 //! d1_m = 0.2                          # eq. (11)
 //! d2_m = 0.3
 //! sigma_per_m2 = 500.0
 //! switch_margin_m = 0.02              # hysteresis of the attraction target
 //! rotation_weight_m_per_rad = 0.05    # pose distance: m + this x rad picks the nearest
+//! blend_secs = 0.3                    # q_d moves to a new target's over this (minimum jerk)
 //!
 //! [log]
 //! tf_period_secs = 0.02               # /tf of both arms, hand, object and target
@@ -89,10 +99,12 @@
 //! ```
 
 use crate::scenario::{NamedGrasp, ScenarioError, Validator};
-use graspcue_model::teleop::cue::{CueLaw, Hg2Params, Policy, PolicyId, P9_COST_WEIGHT};
+use graspcue_model::teleop::cue::{
+    CueLaw, Hg2Params, Hg2Reading, Policy, PolicyId, RenderLimits, P9_COST_WEIGHT,
+};
 use graspcue_model::teleop::device::{CartesianCoupling, ImpedanceDevice, JointTracking};
 use graspcue_model::teleop::guide::GuideParams;
-use graspcue_model::teleop::hg1::Hg1Params;
+use graspcue_model::teleop::hg1::{Hg1Params, Projection};
 use graspcue_model::teleop::operator::OperatorParams;
 use graspcue_model::teleop::{MasterKind, TrialParams};
 use serde::Deserialize;
@@ -191,8 +203,11 @@ section! {
         still_angular_speed_rad_per_s: f64 => positive_one,
         retarget_force_n: f64 => non_negative_one,
         retarget_dwell_secs: f64 => non_negative_one,
-        retarget_min_cosine: f64 => cosine,
-        max_retargets: u32 => non_negative_one,
+        cue_compliance: f64 => fraction,
+        hick_b_secs_per_bit: f64 => non_negative_one,
+        force_detection_n: f64 => non_negative_one,
+        stall_secs: f64 => positive_one,
+        stall_progress_m: f64 => non_negative_one,
         commit_distance_m: f64 => non_negative_one,
         settle_speed_m_per_s: f64 => positive_one,
         correction_gain: f64 => positive_one,
@@ -218,6 +233,10 @@ section! {
         sigma_per_m2: f64 => non_negative_one,
         switch_margin_m: f64 => non_negative_one,
         rotation_weight_m_per_rad: f64 => non_negative_one,
+        blend_secs: f64 => non_negative_one,
+    } extra {
+        /// How eq. (9) is read: `"literal"` (default) or `"attraction_plus_repulsion"`.
+        reading: Option<String>,
     }
 }
 
@@ -239,10 +258,17 @@ section! {
         km: f64 => non_negative_one,
         damping_n_s_per_m: f64 => non_negative_one,
         damping_nm_s_per_rad: f64 => non_negative_one,
+        update_period_secs: f64 => non_negative_one,
+        velocity_floor_m_per_s: f64 => non_negative_one,
         d1_m: f64 => non_negative_one,
         d2_m: f64 => positive_one,
         sigma_per_m2: f64 => non_negative_one,
         ik_iterations: usize => positive_one,
+    } extra {
+        /// Fade the cue in by the hand's distance to the object (not in the seed).
+        fade_in: bool,
+        /// P6's reading of eq. (12): `"cancel"` (the symbol, default) or `"negate"` (the text).
+        p6_reading: Option<String>,
     }
 }
 
@@ -265,6 +291,8 @@ pub struct PandaMasterSection {
     pub tracking_kp_per_s2: f64,
     pub tracking_kd_per_s: f64,
     pub joint_damping_nm_s_per_rad: f64,
+    /// The cue-force limit of the master as a haptic display, N.
+    pub max_cue_force_n: f64,
 }
 
 impl Default for PandaMasterSection {
@@ -274,6 +302,7 @@ impl Default for PandaMasterSection {
             tracking_kp_per_s2: t.kp_per_s2,
             tracking_kd_per_s: t.kd_per_s,
             joint_damping_nm_s_per_rad: PANDA_MASTER_JOINT_DAMPING,
+            max_cue_force_n: RenderLimits::default().max_force_n,
         }
     }
 }
@@ -379,9 +408,13 @@ pub struct TrialSetup {
     /// Index into `Scenario::grasps` of the operator's intuitive grasp.
     pub intuitive_grasp: Option<usize>,
     pub hg1: Hg1Params,
+    /// P6's projection (eq. (12)'s reading).
+    pub p6: Projection,
     pub hg2: Hg2Params,
     /// P8/P9; `guide.cost_weight` is P9's (P8 re-ranks by eq. (13) alone).
     pub guide: GuideParams,
+    /// What the master renders of every policy's cue.
+    pub render: RenderLimits,
     pub log: LogRates,
 }
 
@@ -390,11 +423,16 @@ impl TrialSetup {
     /// exist yet.
     pub fn policy(&self, id: PolicyId) -> Option<Policy> {
         let mut p = Policy::with_defaults(id)?;
+        p.render = self.render;
         match &mut p.law {
             CueLaw::Hg2(h) => *h = self.hg2,
             CueLaw::Hg1(h) => {
                 *h = Hg1Params {
-                    projection: h.projection,
+                    projection: if id == PolicyId::P6 {
+                        self.p6
+                    } else {
+                        h.projection
+                    },
                     ..self.hg1
                 }
             }
@@ -446,21 +484,49 @@ pub(crate) fn trial_setup(
     }
     let mut hg2 = Hg2Params::default();
     let mut hg1 = Hg1Params::default();
+    let mut p6 = Projection::CancelAlongVelocity;
     let mut guide = guide_defaults();
     if let Some(p) = s.policy {
         p.guide.check(v, "policy.guide")?;
         p.guide.apply(&mut guide);
         p.hg1.check(v, "policy.hg1")?;
         p.hg1.apply(&mut hg1);
+        hg1.fade_in = p.hg1.fade_in;
         if hg1.d2_m <= hg1.d1_m {
             return Err(v.err("policy.hg1.d2_m", "must exceed d1_m"));
+        }
+        match p.hg1.p6_reading.as_deref() {
+            None | Some("cancel") => {}
+            Some("negate") => p6 = Projection::NegateAlongVelocity,
+            Some(other) => {
+                return Err(v.err(
+                    "policy.hg1.p6_reading",
+                    format!("{other:?} is not \"cancel\" or \"negate\""),
+                ))
+            }
         }
         p.p7.check(v, "policy.p7")?;
         p.p7.apply(&mut hg2);
         if hg2.d2_m <= hg2.d1_m {
             return Err(v.err("policy.p7.d2_m", "must exceed d1_m"));
         }
+        if let Some(name) = &p.p7.reading {
+            hg2.reading = Hg2Reading::from_name(name).ok_or_else(|| {
+                v.err(
+                    "policy.p7.reading",
+                    format!(
+                        "{name:?} is not one of {}",
+                        Hg2Reading::ALL
+                            .iter()
+                            .map(|r| format!("{:?}", r.as_str()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        }
     }
+    let mut render = RenderLimits::default();
     let master = match s.master.cloned().unwrap_or_default() {
         MasterSection::Panda(m) => {
             v.positive_one("master.tracking_kp_per_s2", m.tracking_kp_per_s2)?;
@@ -469,6 +535,8 @@ pub(crate) fn trial_setup(
                 "master.joint_damping_nm_s_per_rad",
                 m.joint_damping_nm_s_per_rad,
             )?;
+            v.positive_one("master.max_cue_force_n", m.max_cue_force_n)?;
+            render.max_force_n = m.max_cue_force_n;
             MasterKind::Panda {
                 tracking: JointTracking {
                     kp_per_s2: m.tracking_kp_per_s2,
@@ -502,6 +570,8 @@ pub(crate) fn trial_setup(
             ] {
                 v.non_negative_one(&format!("master.{f}"), x)?;
             }
+            // The device renders the cue within its own force limit.
+            render.max_force_n = m.max_force_n;
             MasterKind::Impedance {
                 device: ImpedanceDevice {
                     mass_kg: m.mass_kg,
@@ -538,8 +608,10 @@ pub(crate) fn trial_setup(
         operator,
         intuitive_grasp,
         hg1,
+        p6,
         hg2,
         guide,
+        render,
         log,
     })
 }

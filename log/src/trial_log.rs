@@ -296,6 +296,11 @@ impl TrialLog {
         m.d_e_m = distance_or_none(cue.d_e_m);
         m.d_u_m = distance_or_none(cue.d_u_m);
         m.target_grasp = index_i32(cue.target);
+        m.q_desired_rad.clear();
+        if let Some(q_d) = &cue.q_desired {
+            m.q_desired_rad.extend_from_slice(q_d.as_slice());
+        }
+        m.saturation = cue.saturation;
         self.w.write(&topics::CUE, stamp_nanos, &self.cue)?;
         if write_series {
             let r = world_from_hand.rotation.inverse();

@@ -141,8 +141,11 @@ fn u8_then_f64_is_padded_to_eight() {
     assert_eq!(body[176], Cue::ZONE_GUIDED);
     assert_eq!(&body[177..184], &[0; 7], "padding between zone and f");
     assert_eq!(&body[184..192], &0.75f64.to_le_bytes());
-    // alpha, d_e, d_u (8 each), then target_grasp (int32, aligned).
-    assert_eq!(body.len(), 192 + 24 + 4);
+    // alpha, d_e, d_u (8 each), then target_grasp (int32, aligned) at 216, the empty
+    // q_desired_rad's length (uint32) at 220, saturation (float64, 224 is aligned) at 224.
+    assert_eq!(&body[220..224], &0u32.to_le_bytes());
+    assert_eq!(&body[224..232], &0.0f64.to_le_bytes());
+    assert_eq!(body.len(), 192 + 24 + 4 + 4 + 8);
     assert_eq!(Cue::decode(&b).unwrap(), cue);
 
     // A cut inside the padding is reported on the field that needed it.

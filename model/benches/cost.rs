@@ -152,6 +152,7 @@ fn bench(c: &mut Criterion) {
         samples: samples.clone(),
         obstacles: obstacles.clone(),
         cost: params,
+        contact: None,
     };
     let world_from_hand = samples[0].world_from_com * grasp;
     let mut memory = Hg1Memory {

@@ -136,10 +136,27 @@ fn bench(c: &mut Criterion) {
 
     let guidance = graspcue_record::trial::guidance(&scenario, &plan);
     let policy = scenario.trial.policy(PolicyId::P7).unwrap();
+    let start_hand = {
+        fk(&model, &mut data, &q);
+        data.world_from(FrameId::Tcp).to_isometry()
+    };
     let q_goal = guidance
         .grasps
         .iter()
-        .find_map(|g| g.q_grasp)
+        .filter(|g| g.desired)
+        .find_map(|g| {
+            graspcue_model::teleop::cue::desired_configuration(
+                &model,
+                &mut data,
+                guidance.task.as_ref(),
+                &g.world_from_grasp,
+                &start_hand,
+                &q,
+                g.opening_m,
+                true,
+            )
+            .map(|(q_d, _)| q_d)
+        })
         .expect("Task II has a desired grasp");
     let reach: Vec<_> = (0..1000)
         .map(|k| {
@@ -162,6 +179,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let (q, qd, hand, jac) = &reach[k];
             k = if k + 1 == reach.len() { 0 } else { k + 1 };
+            let time_secs = k as f64 * 1e-3;
             compute_cue(
                 &model,
                 &mut data,
@@ -169,6 +187,7 @@ fn bench(c: &mut Criterion) {
                 &guidance,
                 &mut memory,
                 &CueInput {
+                    time_secs,
                     q,
                     qd,
                     world_from_hand: hand,

@@ -34,8 +34,8 @@ use graspcue_log::robot_state::panda_arm;
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics::{Durability, Topic, SLAVE_JOINT_STATES};
 use graspcue_log::trial_log::{MasterLayout, TrialLog};
-use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
-use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, PolicyId};
+use graspcue_model::panda::{tcp_pose, Data, JointVector, Model};
+use graspcue_model::teleop::cue::{cue_at, secs_of_nanos, CueMemory, PolicyId};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -392,22 +392,19 @@ fn write_log(
             }
         };
         let t = s.t_nanos;
-        fk(model, &mut data, &s.q);
-        let hand = tcp_pose(&data);
-        let jac = frame_jacobian(&data, FrameId::Tcp);
-        let cue = compute_cue(
+        let cue = cue_at(
             model,
+            &mut data,
             &mut cue_data,
             input.policy,
             input.guidance,
             &mut memory,
-            &CueInput {
-                q: &s.q,
-                qd: &qd,
-                world_from_hand: &hand,
-                jac_tcp: &jac,
-            },
+            secs_of_nanos(t),
+            &s.q,
+            &qd,
         );
+        // `data` holds the fk of `s.q`.
+        let hand = tcp_pose(&data);
         log.joint_states(t, None, &s.q, &qd, &s.tau, s.opening_m)
             .map_err(log_err)?;
         if let Some((h, gradient_object, gradient_base)) = &cue.cost {

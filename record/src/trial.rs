@@ -27,14 +27,16 @@ use graspcue_model::contact::{Contact, ContactChecker};
 use graspcue_model::evaluate::GraspClass;
 use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
 use graspcue_model::teleop::cue::{
-    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, Policy,
+    cue_at, secs_of_nanos, CueLaw, CueMemory, Guidance, PlannedGrasp, Policy,
 };
 use graspcue_model::teleop::device::{
     cartesian_slave_step, coupling_wrench, impedance_device_step, panda_master_step,
     track_joints_step, ArmState, DeviceState, JointTracking, WorkspaceMap,
 };
 use graspcue_model::teleop::motion::PoseReference;
-use graspcue_model::teleop::operator::{hand_wrench, Decision, Operator, OperatorTarget, Percept};
+use graspcue_model::teleop::operator::{
+    hand_wrench, Decision, Operator, OperatorTarget, OperatorTask, Percept,
+};
 use graspcue_model::teleop::{MasterKind, Vector6};
 use nalgebra::Isometry3;
 use rand::SeedableRng;
@@ -120,6 +122,7 @@ pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
             world_from_grasp: c.world_from_grasp,
             world_from_pregrasp: c.world_from_pregrasp,
             score: c.score,
+            opening_m: c.opening_m,
             object: c.object,
             class: plan.classes.get(i).copied().unwrap_or(GraspClass::Unknown),
             evaluation: plan.evaluations[i].clone(),
@@ -146,12 +149,14 @@ pub fn operator_targets(
         .map(|(i, c)| OperatorTarget {
             index: i,
             world_from_grasp: c.world_from_grasp,
+            opening_m: c.opening_m,
         })
         .collect();
     if let Some(g) = intuitive_grasp(scenario) {
         targets.push(OperatorTarget {
             index: plan.candidates.len(),
             world_from_grasp: scenario.scene.objects[g.object].world_from_com * g.com_from_grasp,
+            opening_m: g.opening_m,
         });
         return (targets.clone(), targets.len() - 1);
     }
@@ -354,12 +359,37 @@ pub fn run_trial(
             scenario.path.display()
         )));
     }
-    let mut operator = Operator::new(setup.operator, targets, first, world_from_start, dt);
+    let operator_task = OperatorTask {
+        // The grasp alternatives a person weighs: the scenario's named grasps on the object
+        // (one when the policy's guidance names the target from the start, P8/P9).
+        choices: if matches!(input.policy.law, CueLaw::Guide(_)) {
+            1
+        } else {
+            scenario
+                .grasps
+                .iter()
+                .filter(|g| g.object == task.object)
+                .count()
+                .max(1)
+        },
+        zero_force_means_arrived: matches!(input.policy.law, CueLaw::Hg2(_)),
+        open_width_m: p.open_width_m,
+    };
+    let mut operator = Operator::new(
+        setup.operator,
+        operator_task,
+        targets,
+        first,
+        world_from_start,
+        dt,
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
     rng.set_stream(1);
     let mut memory = CueMemory::default();
     let mut cue_data = Data::new(&model);
+    let mut cue_fk_data = Data::new(&model);
     let mut felt_force = nalgebra::Vector3::zeros();
+    let mut felt_target: Option<usize> = None;
     let mut opening = p.open_width_m;
     let mut phase = Phase::Reach;
     let mut slave_tau = JointVector::zeros();
@@ -425,42 +455,30 @@ pub fn run_trial(
         if in_reach && t >= p.timeout_secs {
             break Outcome::Timeout;
         }
-        // The cue, from the arm it acts on.
+        // The cue, from the arm it acts on, at the tick's log time.
         let cue = {
-            let (q, qd, hand, jac) = match &master {
-                Master::Panda {
-                    state,
-                    data: dm,
-                    jac,
-                    ..
-                } => (
-                    state.q,
-                    state.qd,
-                    dm.world_from(FrameId::Tcp).to_isometry(),
-                    *jac,
-                ),
-                Master::Impedance { .. } => (slave.q, slave.qd, world_from_tcp, jac_s),
+            let (q, qd) = match &master {
+                Master::Panda { state, .. } => (state.q, state.qd),
+                Master::Impedance { .. } => (slave.q, slave.qd),
             };
             let policy = if in_reach {
                 input.policy
             } else {
                 Policy {
-                    id: input.policy.id,
-                    law: graspcue_model::teleop::cue::CueLaw::None,
+                    law: CueLaw::None,
+                    ..input.policy
                 }
             };
-            compute_cue(
+            cue_at(
                 &model,
+                &mut cue_fk_data,
                 &mut cue_data,
                 &policy,
                 &guidance,
                 &mut memory,
-                &CueInput {
-                    q: &q,
-                    qd: &qd,
-                    world_from_hand: &hand,
-                    jac_tcp: &jac,
-                },
+                secs_of_nanos(stamp),
+                &q,
+                &qd,
             )
         };
         // The operator.
@@ -471,6 +489,7 @@ pub fn run_trial(
                     world_from_hand: world_from_tcp,
                     hand_twist: slave_twist,
                     cue_force_n: felt_force,
+                    cue_target: felt_target,
                 },
                 dt,
                 &mut rng,
@@ -689,7 +708,13 @@ pub fn run_trial(
                 }
             }
         }
+        // What the operator feels next tick: the rendered force, and where a cue with an
+        // equilibrium leads (HG-2's and P8/P9's target; HG-1's gradient has none).
         felt_force = cue.wrench.fixed_rows::<3>(0).into_owned();
+        felt_target = match input.policy.law {
+            CueLaw::Hg2(_) | CueLaw::Guide(_) if cue.wrench != Vector6::zeros() => cue.target,
+            _ => None,
+        };
 
         // Phase logic after the step.
         let t_next = t + dt;
@@ -865,9 +890,8 @@ pub fn master_layout(kind: &MasterKind) -> MasterLayout {
 
 /// The policy's parameters as metadata entries (`policy.<name>`).
 pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
-    use graspcue_model::teleop::cue::CueLaw;
-    match &policy.law {
-        CueLaw::None => Vec::new(),
+    let mut entries: Vec<(String, String)> = match &policy.law {
+        CueLaw::None => return Vec::new(),
         CueLaw::Guide(g) => [
             ("stiffness_n_per_m", g.stiffness_n_per_m),
             ("damping_n_s_per_m", g.damping_n_s_per_m),
@@ -883,6 +907,8 @@ pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
             ("km", h.km),
             ("damping_n_s_per_m", h.damping_n_s_per_m),
             ("damping_nm_s_per_rad", h.damping_nm_s_per_rad),
+            ("update_period_secs", h.update_period_secs),
+            ("velocity_floor_m_per_s", h.velocity_floor_m_per_s),
             ("d1_m", h.d1_m),
             ("d2_m", h.d2_m),
             ("sigma_per_m2", h.sigma_per_m2),
@@ -890,10 +916,13 @@ pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
         ]
         .iter()
         .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
-        .chain(std::iter::once((
-            "policy.projection".to_string(),
-            format!("{:?}", h.projection),
-        )))
+        .chain([
+            (
+                "policy.projection".to_string(),
+                format!("{:?}", h.projection),
+            ),
+            ("policy.fade_in".to_string(), h.fade_in.to_string()),
+        ])
         .collect(),
         CueLaw::Hg2(h) => [
             ("kp_nm_per_rad", h.kp_nm_per_rad),
@@ -905,11 +934,21 @@ pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
             ("sigma_per_m2", h.sigma_per_m2),
             ("switch_margin_m", h.switch_margin_m),
             ("rotation_weight_m_per_rad", h.rotation_weight_m_per_rad),
+            ("blend_secs", h.blend_secs),
         ]
         .iter()
         .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
+        .chain(std::iter::once((
+            "policy.reading".to_string(),
+            h.reading.as_str().to_string(),
+        )))
         .collect(),
-    }
+    };
+    entries.push((
+        "policy.max_cue_force_n".to_string(),
+        format!("{}", policy.render.max_force_n),
+    ));
+    entries
 }
 
 /// Plan, then record one trial into `out`: the grasp plan of the scenario with `seed` (camera

@@ -11,17 +11,19 @@
 //! messages of one log time), so a log of any length is checked in constant memory.
 //!
 //! Checks: `cue_raw`, `cue_shaped` (force N, torque N·m), `informative_torques`, `cue_scalars`
-//! (`f`, `alpha`, `d_e`, `d_u`), `cue_zone_target` (zone code and target index, exact), and for
-//! HG-1 `cost_online` (each update's `H` and gradients on `/cost`, `grasp_index = -1`).
+//! (`f`, `alpha`, `d_e`, `d_u`, `saturation`), `cue_zone_target` (zone code and target index,
+//! exact), for P7 `cue_q_desired` (`q_d` of eq. (9), joint by joint), and for HG-1
+//! `cost_online` (each update's `H` and gradients on `/cost`, `grasp_index = -1`, and no update
+//! logged where the law made none).
 
 use crate::verify::Check;
 use crate::ReplayError;
 use graspcue_log::msgs::{Cost, Cue, JointState};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::trial_log::{distance_or_none, zone_code};
-use graspcue_model::panda::{fk, frame_jacobian, tcp_pose, Data, FrameId, JointVector, Model};
+use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::teleop::cue::{
-    compute_cue, CueInput, CueMemory, Guidance, PlannedGrasp, Policy, PolicyId,
+    cue_at, secs_of_nanos, CueMemory, Guidance, PlannedGrasp, Policy, PolicyId,
 };
 use graspcue_model::teleop::MasterKind;
 use std::str::FromStr;
@@ -52,6 +54,7 @@ pub(crate) struct CueChecker<'m> {
     torques: Check,
     scalars: Check,
     discrete: Check,
+    q_desired: Check,
     cost: Check,
     any_online: bool,
     data: Data,
@@ -93,6 +96,7 @@ impl<'m> CueChecker<'m> {
             torques: Check::new("informative_torques", tol),
             scalars: Check::new("cue_scalars", tol),
             discrete: Check::new("cue_zone_target", 0.0),
+            q_desired: Check::new("cue_q_desired", tol),
             cost: Check::new("cost_online", tol),
             any_online: false,
             data: Data::new(model),
@@ -133,21 +137,16 @@ impl<'m> CueChecker<'m> {
         let model = self.model;
         let q = JointVector::from_column_slice(&js.position[..7]);
         let qd = JointVector::from_column_slice(&js.velocity[..7]);
-        fk(model, &mut self.data, &q);
-        let hand = tcp_pose(&self.data);
-        let jac = frame_jacobian(&self.data, FrameId::Tcp);
-        let cue = compute_cue(
+        let cue = cue_at(
             model,
+            &mut self.data,
             &mut self.cue_data,
             &self.policy,
             &self.guidance,
             &mut self.memory,
-            &CueInput {
-                q: &q,
-                qd: &qd,
-                world_from_hand: &hand,
-                jac_tcp: &jac,
-            },
+            secs_of_nanos(t),
+            &q,
+            &qd,
         );
         let mismatch = |field: String, logged: f64, recomputed: f64| {
             move || {
@@ -182,11 +181,31 @@ impl<'m> CueChecker<'m> {
             ("alpha", m.alpha, cue.alpha),
             ("d_e_m", m.d_e_m, distance_or_none(cue.d_e_m)),
             ("d_u_m", m.d_u_m, distance_or_none(cue.d_u_m)),
+            ("saturation", m.saturation, cue.saturation),
         ] {
             self.scalars.compare(
                 rel(logged, recomputed),
                 mismatch(name.into(), logged, recomputed),
             );
+        }
+        // P7's q_d: the same length (none on both sides, or 7 joints), then joint by joint.
+        let q_d = cue.q_desired.map(|q| q.as_slice().to_vec()).unwrap_or_default();
+        if q_d.len() != m.q_desired_rad.len() {
+            self.q_desired.compare(f64::INFINITY, || {
+                format!(
+                    "/cue at {}: q_desired_rad logged {} joints recomputed {}",
+                    secs(t),
+                    m.q_desired_rad.len(),
+                    q_d.len()
+                )
+            });
+        } else {
+            for (k, (logged, recomputed)) in m.q_desired_rad.iter().zip(&q_d).enumerate() {
+                self.q_desired.compare(
+                    rel(*logged, *recomputed),
+                    mismatch(format!("q_desired_rad[{k}]"), *logged, *recomputed),
+                );
+            }
         }
         let zone = zone_code(cue.zone);
         self.discrete
@@ -212,6 +231,15 @@ impl<'m> CueChecker<'m> {
                 )
             },
         );
+        if let (None, Some(c)) = (&cue.cost, online) {
+            self.cost.compare(f64::INFINITY, || {
+                format!(
+                    "/cost at {}: an update (H {}) is logged where the law made none",
+                    secs(t),
+                    c.cost_h
+                )
+            });
+        }
         if let Some((h, g_object, g_base)) = &cue.cost {
             match online {
                 None => self.cost.compare(f64::INFINITY, || {
@@ -258,6 +286,9 @@ impl<'m> CueChecker<'m> {
             self.scalars,
             self.discrete,
         ];
+        if self.q_desired.count > 0 {
+            out.push(self.q_desired);
+        }
         if self.cost.count > 0 || self.any_online {
             out.push(self.cost);
         }

@@ -850,6 +850,7 @@ fn check_ranking(
                     world_from_grasp: iso_exact(&c.pose_base),
                     world_from_pregrasp: iso_exact(&c.pre_grasp),
                     score: c.score_r,
+                    opening_m: c.opening_m,
                     object: scenario.scene.object_index(&c.object),
                     class: match c.grasp_class {
                         CandidateMsg::CLASS_DESIRED => GraspClass::Desired,

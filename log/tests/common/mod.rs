@@ -152,6 +152,8 @@ pub fn cue(r: &mut ChaCha8Rng) -> Cue {
         d_e_m: 0.25,
         d_u_m: f(r).abs(),
         target_grasp: -1,
+        q_desired_rad: (0..7).map(|_| f(r)).collect(),
+        saturation: 0.75,
     }
 }
 

@@ -10,7 +10,9 @@
 //!   informative torques; the operator's hand acts through `Jᵀ W_h` and adds its mass
 //!   `J_vᵀ m_h J_v` to the inertia. Joint friction is not compensated (eq. (8) has none).
 //! - Slave under joint mirroring (seed 000: `q_s` follows `q_m`): computed-torque tracking
-//!   `tau = M(q_s) (K_p (q_m - q_s) + K_d (qd_m - qd_s)) + c + g + friction`.
+//!   `tau = M(q_s) (K_p (q_m - q_s) + K_d (qd_m - qd_s)) + c + g + friction`, the commanded
+//!   acceleration rate-limited to the Panda's `ddq_max` and `dq_max` ([`limit_rate`]), as is
+//!   the Cartesian slave's.
 //! - 6-DoF impedance device (seed 001): a rigid handle (mass, rotational inertia, damping) whose
 //!   pose maps to a slave TCP target through a workspace scale; the slave gets
 //!   `F_s = K_s (X_m - X_s) + K_d (Xd_m - Xd_s)` (eq. (1)), `tau_s = Jᵀ F_s` (eq. (2)) plus
@@ -55,6 +57,29 @@ fn dyn_err(what: &'static str, q: &JointVector) -> DynamicsError {
 /// Clamp every component to `±tau_max`.
 pub fn saturate(model: &Model, tau: &JointVector) -> JointVector {
     JointVector::from_fn(|i, _| tau[i].clamp(-model.tau_max_nm[i], model.tau_max_nm[i]))
+}
+
+/// The slave's joint acceleration `qdd` limited as the Panda's controller limits a commanded
+/// motion (libfranka's rate limiter, `franka::limitRate`; limits of `shared/reference/panda.md`):
+/// each joint's acceleration within `±ddq_max`, and then within what keeps the next velocity
+/// `qd + qdd dt` inside `±dq_max`.
+pub fn limit_rate(model: &Model, qd: &JointVector, qdd: &JointVector, dt_secs: f64) -> JointVector {
+    JointVector::from_fn(|i, _| {
+        let a = model.ddq_max_rad_per_s2[i];
+        let v = model.dq_max_rad_per_s[i];
+        let lo = ((-v - qd[i]) / dt_secs).max(-a);
+        let hi = ((v - qd[i]) / dt_secs).min(a);
+        if lo > hi {
+            // Already beyond dq_max (an initial state): brake as hard as allowed.
+            if qd[i] > 0.0 {
+                -a
+            } else {
+                a
+            }
+        } else {
+            qdd[i].clamp(lo, hi)
+        }
+    })
 }
 
 /// Semi-implicit Euler with hard joint stops.
@@ -173,6 +198,7 @@ pub fn track_joints_step(
     let acc = (desired.q - state.q) * gains.kp_per_s2
         + (desired.qd - state.qd) * gains.kd_per_s
         + feed_forward_qdd;
+    let acc = limit_rate(model, &state.qd, &acc, dt_secs);
     let tau = saturate(model, &(m * acc + bias + fr));
     let qdd = Cholesky::new(m)
         .ok_or_else(|| dyn_err("slave", &state.q))?
@@ -379,10 +405,17 @@ pub fn cartesian_slave_step(
         Some(jpt) => posture - jac_tcp.transpose() * (jpt * posture),
         None => posture,
     };
-    let tau = saturate(model, &(jac_tcp.transpose() * slave_wrench + bias + null));
-    let qdd = Cholesky::new(m)
-        .ok_or_else(|| dyn_err("slave", &state.q))?
-        .solve(&(tau - bias - friction(model, &state.qd)));
+    let fr = friction(model, &state.qd);
+    let mut tau = saturate(model, &(jac_tcp.transpose() * slave_wrench + bias + null));
+    let chol = Cholesky::new(m).ok_or_else(|| dyn_err("slave", &state.q))?;
+    let mut qdd = chol.solve(&(tau - bias - fr));
+    // The controller's rate limiter: a commanded motion beyond the Panda's joint velocity or
+    // acceleration limits is replaced by the limited one, with the torque that makes it.
+    let limited = limit_rate(model, &state.qd, &qdd, dt_secs);
+    if limited != qdd {
+        tau = saturate(model, &(m * limited + bias + fr));
+        qdd = chol.solve(&(tau - bias - fr));
+    }
     integrate(model, state, &qdd, dt_secs);
     Ok(tau)
 }
@@ -496,7 +529,7 @@ mod tests {
         let mut data = Data::new(&model);
         let mut s = ArmState::at_rest(Model::q_ready());
         let target = ArmState::at_rest(Model::q_ready() + JointVector::repeat(0.05));
-        for _ in 0..400 {
+        for _ in 0..1500 {
             track_joints_step(
                 &model,
                 &mut data,
@@ -508,12 +541,65 @@ mod tests {
             )
             .unwrap();
         }
-        // 0.4 s at 50 rad/s: e(t) = e0 (1 + w t) e^{-w t}, about 4e-8 of 0.05.
+        // The first ~0.2 s at the joints' acceleration limits, then the 50 rad/s critically
+        // damped tracking: e(t) = e0 (1 + w t) e^{-w t}.
         assert!(
             (s.q - target.q).amax() < 1e-6,
             "{}",
             (s.q - target.q).amax()
         );
+    }
+
+    #[test]
+    fn the_slave_stays_within_the_pandas_velocity_and_acceleration_limits() {
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let q0 = Model::q_ready();
+        let mut s = ArmState::at_rest(q0);
+        // A master that moves every joint at twice its dq_max (from q_ready, away from the
+        // joint limits, for 0.1 s), then stops: the slave follows as fast as the limits allow.
+        let dt = 1e-3;
+        let mut fastest = JointVector::zeros();
+        let sign = JointVector::from_fn(|i, _| if i % 2 == 0 { 1.0 } else { -1.0 });
+        let demand = sign.component_mul(&model.dq_max_rad_per_s) * 2.0;
+        for k in 0..600 {
+            let moving = (k as f64) * dt < 0.1;
+            let target = ArmState {
+                q: q0 + demand * (k as f64 * dt).min(0.1),
+                qd: if moving { demand } else { JointVector::zeros() },
+            };
+            let before = s.qd;
+            track_joints_step(
+                &model,
+                &mut data,
+                &mut s,
+                &target,
+                &JointVector::zeros(),
+                &JointTracking::default(),
+                dt,
+            )
+            .unwrap();
+            for i in 0..7 {
+                assert!(s.qd[i].abs() <= model.dq_max_rad_per_s[i] * (1.0 + 1e-12), "{k} {i}");
+                let a = (s.qd[i] - before[i]) / dt;
+                assert!(a.abs() <= model.ddq_max_rad_per_s2[i] * (1.0 + 1e-9), "{k} {i}: {a}");
+                fastest[i] = fastest[i].max(s.qd[i].abs() / model.dq_max_rad_per_s[i]);
+            }
+        }
+        // The slave did move fast (the limits were active, not idle).
+        assert!(fastest.max() > 0.5, "{fastest:?}");
+        // Within the limits the limiter changes nothing, bit for bit.
+        let qd = JointVector::repeat(0.1);
+        let qdd = JointVector::repeat(1.0);
+        assert_eq!(limit_rate(&model, &qd, &qdd, dt), qdd);
+        // Beyond the acceleration limit it clamps; near dq_max it keeps the next velocity in.
+        let big = JointVector::repeat(1e3);
+        assert_eq!(limit_rate(&model, &qd, &big, dt), model.ddq_max_rad_per_s2);
+        let near = model.dq_max_rad_per_s - JointVector::repeat(0.001);
+        let lim = limit_rate(&model, &near, &big, dt);
+        for i in 0..7 {
+            assert!((near[i] + lim[i] * dt - model.dq_max_rad_per_s[i]).abs() < 1e-12);
+        }
     }
 
     #[test]

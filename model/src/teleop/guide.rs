@@ -39,6 +39,9 @@ pub struct GuideParams {
     pub cost_weight: f64,
     /// The distance of eq. (13).
     pub distance: DistanceKind,
+    /// A candidate's reachability from the arm's configuration is re-checked this long after
+    /// it was last checked, s.
+    pub recheck_secs: f64,
 }
 
 impl Default for GuideParams {
@@ -51,6 +54,7 @@ impl Default for GuideParams {
             hysteresis: 0.15,
             cost_weight: 0.0,
             distance: DistanceKind::Translation,
+            recheck_secs: 1.0,
         }
     }
 }
@@ -63,6 +67,8 @@ pub struct PoolGrasp {
     pub world_from_pregrasp: Isometry3<f64>,
     /// LoCoMo's `R` (eq. (11)).
     pub score: f64,
+    /// The fingers' width closed on it, m.
+    pub opening_m: f64,
     /// The post-grasp cost `H` (infinite when its path is not clean; NaN when unknown).
     pub cost_h: f64,
 }
@@ -78,6 +84,9 @@ pub struct GuideMemory {
     pub target_rotation: UnitQuaternion<f64>,
     /// Target switches so far.
     pub switches: u32,
+    /// Per pool position: whether the candidate was reachable from the arm's configuration,
+    /// and when that was checked, s.
+    pub verdicts: Vec<Option<(bool, f64)>>,
 }
 
 /// One cycle's guidance.
@@ -120,13 +129,19 @@ pub fn nearest_on_path(
     (best.0, best.1, best.2, walked)
 }
 
-/// The guidance at the hand pose `world_from_hand` moving with `twist` (base frame).
+/// The guidance at the hand pose `world_from_hand` moving with `twist` (base frame) at sim time
+/// `time_secs`. `reachable(k)` says whether pool candidate `k` can be grasped from the arm's
+/// current configuration; it is asked lazily, best-ranked first, and its answer kept for
+/// `recheck_secs`, so the target is the best *reachable* candidate (seed 001: the update
+/// "depends on the current pose and reachability of the slave robot").
 pub fn guide_cue(
     params: &GuideParams,
     pool: &[PoolGrasp],
     memory: &mut GuideMemory,
+    time_secs: f64,
     world_from_hand: &Isometry3<f64>,
     twist: &Vector6,
+    reachable: &mut dyn FnMut(usize) -> bool,
 ) -> GuideCue {
     let none = GuideCue {
         wrench: Vector6::zeros(),
@@ -161,18 +176,44 @@ pub fn guide_cue(
             *s /= 1.0 + params.cost_weight * hn;
         }
     }
-    let best = ranked
-        .scores
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.is_finite())
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(k, _)| k);
+    if memory.verdicts.len() != pool.len() {
+        memory.verdicts = vec![None; pool.len()];
+    }
+    let mut is_reachable = |k: usize, memory: &mut GuideMemory| match memory.verdicts[k] {
+        Some((v, at)) if time_secs - at < params.recheck_secs => v,
+        _ => {
+            let v = reachable(k);
+            memory.verdicts[k] = Some((v, time_secs));
+            v
+        }
+    };
+    // Best first (ties by pool order); the first reachable one is the best.
+    let mut order: Vec<usize> = (0..pool.len())
+        .filter(|k| ranked.scores[*k].is_finite())
+        .collect();
+    order.sort_by(|a, b| ranked.scores[*b].total_cmp(&ranked.scores[*a]).then(a.cmp(b)));
+    let target_ok = memory
+        .target
+        .filter(|t| *t < pool.len())
+        .is_some_and(|t| is_reachable(t, memory));
+    let mut best = None;
+    for k in order {
+        if Some(k) == memory.target && target_ok {
+            best = Some(k);
+            break;
+        }
+        if is_reachable(k, memory) {
+            best = Some(k);
+            break;
+        }
+    }
     let Some(best) = best else {
+        memory.target = None;
         return none;
     };
     let switch = match memory.target {
         None => true,
+        Some(_) if !target_ok => true,
         Some(t) => t != best && ranked.scores[best] > ranked.scores[t] * (1.0 + params.hysteresis),
     };
     let hand = world_from_hand.translation.vector;
@@ -237,6 +278,7 @@ mod tests {
             world_from_grasp: g,
             world_from_pregrasp: g * Isometry3::translation(0.0, 0.0, -0.06),
             score,
+            opening_m: 0.02,
             cost_h,
         }
     }
@@ -250,18 +292,18 @@ mod tests {
             UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
         );
         let mut m = GuideMemory::default();
-        let c = guide_cue(&p, &pool, &mut m, &start, &Vector6::zeros());
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &start, &Vector6::zeros(), &mut |_| true);
         assert_eq!(c.target, Some(0));
         // On the path at its start, at rest: no force.
         assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-12);
         // Moving along the path: no damping either.
         let along = (m.path[1] - m.path[0]).normalize() * 0.3;
         let tw = Vector6::new(along.x, along.y, along.z, 0.0, 0.0, 0.0);
-        let c = guide_cue(&p, &pool, &mut m, &start, &tw);
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &start, &tw, &mut |_| true);
         assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-9);
         // 1 cm off the path: pulled back by K · 1 cm.
         let off = Isometry3::translation(0.0, 0.01, 0.0) * start;
-        let c = guide_cue(&p, &pool, &mut m, &off, &Vector6::zeros());
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &off, &Vector6::zeros(), &mut |_| true);
         assert!(
             (c.wrench[1] + 0.01 * p.stiffness_n_per_m).abs() < 1e-9,
             "{}",
@@ -280,7 +322,7 @@ mod tests {
             grasp(1, 0.6, 0.1, 1.05, 1.0),
             grasp(2, 0.9, 0.5, 0.1, 1.0),
         ];
-        let c = guide_cue(&p, &pool, &mut m, &hand, &Vector6::zeros());
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true);
         let first = c.target;
         // A candidate 5 % better does not take over.
         let mut pool2 = pool.clone();
@@ -290,14 +332,14 @@ mod tests {
             pool2[0].score = 1.1;
         }
         assert_eq!(
-            guide_cue(&p, &pool2, &mut m, &hand, &Vector6::zeros()).target,
+            guide_cue(&p, &pool2, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true).target,
             first
         );
         // One twice as good does.
         let other = if first == Some(0) { 1 } else { 0 };
         pool2[other].score = 3.0;
         assert_eq!(
-            guide_cue(&p, &pool2, &mut m, &hand, &Vector6::zeros()).target,
+            guide_cue(&p, &pool2, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true).target,
             Some(other)
         );
         assert_eq!(m.switches, 2);
@@ -321,8 +363,10 @@ mod tests {
             &p9,
             &pool,
             &mut GuideMemory::default(),
+            0.0,
             &hand,
             &Vector6::zeros(),
+            &mut |_| true,
         );
         assert_eq!(c9.target, Some(1));
         let pool_swapped = vec![
@@ -333,10 +377,61 @@ mod tests {
             &p9,
             &pool_swapped,
             &mut GuideMemory::default(),
+            0.0,
             &hand,
             &Vector6::zeros(),
+            &mut |_| true,
         );
         assert_eq!(c9.target, Some(0));
+    }
+
+    #[test]
+    fn the_target_is_the_best_reachable_and_unreachable_ones_are_rechecked() {
+        let hand = Isometry3::translation(0.6, 0.0, 0.3);
+        let p = GuideParams::default();
+        // Candidate 0 scores best but cannot be reached; 1 can.
+        let pool = vec![grasp(0, 0.6, 0.0, 2.0, 1.0), grasp(1, 0.6, 0.1, 1.0, 1.0)];
+        let asked = std::cell::RefCell::new(Vec::new());
+        let mut reach = |k: usize| {
+            asked.borrow_mut().push(k);
+            k == 1
+        };
+        let mut m = GuideMemory::default();
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &hand, &Vector6::zeros(), &mut reach);
+        assert_eq!(c.target, Some(1));
+        assert_eq!(*asked.borrow(), vec![0, 1]);
+        // Within recheck_secs nothing is asked again.
+        let c = guide_cue(&p, &pool, &mut m, 0.5, &hand, &Vector6::zeros(), &mut reach);
+        assert_eq!(c.target, Some(1));
+        assert_eq!(*asked.borrow(), vec![0, 1]);
+        // After it, 0 (still better ranked) is asked again, and 1, the target, too.
+        let mut now_reachable = |k: usize| {
+            asked.borrow_mut().push(k);
+            true
+        };
+        let c = guide_cue(
+            &p,
+            &pool,
+            &mut m,
+            1.5,
+            &hand,
+            &Vector6::zeros(),
+            &mut now_reachable,
+        );
+        assert_eq!(c.target, Some(0), "reachable now and better by more than the hysteresis");
+        assert_eq!(*asked.borrow(), vec![0, 1, 1, 0]);
+        // Nothing reachable: no target, no force.
+        let c = guide_cue(
+            &p,
+            &pool,
+            &mut GuideMemory::default(),
+            0.0,
+            &hand,
+            &Vector6::zeros(),
+            &mut |_| false,
+        );
+        assert_eq!(c.target, None);
+        assert_eq!(c.wrench, Vector6::zeros());
     }
 
     #[test]

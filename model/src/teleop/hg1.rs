@@ -17,10 +17,27 @@
 //! when `τ_t · B < 0` (else `τ` unchanged), `B = X_CG` (hand → object CoM; P3 attractive, P4
 //! cancel) or `B = xd_M` (the master's velocity; P5 attractive, P6 cancel), on the force part.
 //!
-//! graspcue's reading where the seed is silent: the cue is faded in by eq. (11)'s zone function
-//! of the hand's distance to the object's CoM (`d_1`, `d_2`, `sigma` as HG-2), because the
-//! post-grasp path of a "grasp" half a metre from the object means nothing; samples whose IK does
-//! not converge are kept at their best effort and counted (`unconverged`).
+//! The update rate (seed 000 §III.B: "it takes 0.2 second on average. It means that produced
+//! control torques are updated with 5 Hz rate"): an update every `update_period_secs`, 0.2 s by
+//! default (0: every tick, an option); between updates the shaped gradient part is held and
+//! the damping `-B xd_M` of eq. (6) acts on the current velocity (the device's own loop), see
+//! [`crate::teleop::cue`].
+//!
+//! The seed has no fade-in by distance. A scenario may ask for one (`fade_in`): eq. (11)'s
+//! zone function of the hand's distance to the object's CoM (`d_1`, `d_2`, `sigma` as HG-2).
+//! Samples whose IK does not converge are kept at their best effort and counted
+//! (`unconverged`).
+//!
+//! P5/P6 project on the master's velocity only above `velocity_floor_m_per_s` (2 cm/s, the
+//! operator model's "still" speed): `B̄ = B/|B|` is undefined at rest, and below it the
+//! direction of motion is tremor (a projection on it flipped the held cue at every update and
+//! kept the hand from ever being still at the grasp).
+//!
+//! P6 and eq. (12): the text calls P6 "negate the tangent element" while its symbol `τ_{u_c,2}`
+//! is the *cancelled* one (`τ_n`). graspcue reads the symbol (P6 cancels,
+//! [`Projection::CancelAlongVelocity`]); `[policy.hg1] p6_reading = "negate"` gives the text's
+//! reading, [`Projection::NegateAlongVelocity`]: `τ_n - τ_t`, the component along the velocity
+//! reversed.
 
 use super::Vector6;
 use crate::cost::{configuration_cost, gradient_in_base, sample_gradient, CostParams};
@@ -44,6 +61,8 @@ pub enum Projection {
     AttractiveAlongVelocity,
     /// P6: the component along the master's velocity cancelled.
     CancelAlongVelocity,
+    /// P6 as the text names it: the component along the master's velocity negated.
+    NegateAlongVelocity,
 }
 
 /// Parameters of HG-1 (P2–P6).
@@ -56,7 +75,15 @@ pub struct Hg1Params {
     /// `B` of eq. (6), rotation, N·m·s/rad.
     pub damping_nm_s_per_rad: f64,
     pub projection: Projection,
-    /// The fade-in by distance to the object's CoM (eq. (11)'s form), m and 1/m².
+    /// Time between updates, s (the seed's 0.2 s; 0: every tick).
+    pub update_period_secs: f64,
+    /// P5/P6 project on the master's velocity only above this speed, m/s: below it the
+    /// direction of `xd_M` is the hand's tremor, not a movement (`B̄ = B/|B|` is undefined at
+    /// rest), and the cue is P2's.
+    pub velocity_floor_m_per_s: f64,
+    /// Fade the cue in by the hand's distance to the object's CoM (not in the seed).
+    pub fade_in: bool,
+    /// The fade-in's `d_1`, `d_2` and `sigma` (eq. (11)'s form), m and 1/m².
     pub d1_m: f64,
     pub d2_m: f64,
     pub sigma_per_m2: f64,
@@ -71,6 +98,9 @@ impl Default for Hg1Params {
             damping_n_s_per_m: 5.0,
             damping_nm_s_per_rad: 0.2,
             projection: Projection::None,
+            update_period_secs: 0.2,
+            velocity_floor_m_per_s: 0.02,
+            fade_in: false,
             d1_m: 0.2,
             d2_m: 0.3,
             sigma_per_m2: 500.0,
@@ -88,6 +118,17 @@ pub struct Hg1Task {
     pub samples: Vec<Sample>,
     pub obstacles: Vec<Polytope>,
     pub cost: CostParams,
+    /// The scene and the carried object, for the ground-truth contact check of a post-grasp
+    /// path (HG-2's `q_d`: "collision-free post-grasp movements"); `None` skips it.
+    pub contact: Option<ContactTask>,
+}
+
+/// What the ground-truth contact check of a post-grasp path needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactTask {
+    pub scene: crate::scene::Scene,
+    /// Index into `scene.objects` of the carried object.
+    pub object: usize,
 }
 
 /// The continuation's memory: the previous tick's path, and what the cost already computed
@@ -109,10 +150,15 @@ pub struct Hg1Memory {
 /// One HG-1 update.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hg1Cue {
+    /// The gradient term `-K_m Q ∂H/∂xᵀ` of eq. (6), base frame.
+    pub gradient: Vector6,
+    /// The gradient term after eq. (12).
+    pub shaped_gradient: Vector6,
     /// The wrench before eq. (12) and the fade (gradient term plus damping), base frame.
     pub raw_wrench: Vector6,
     /// The shaped wrench (eq. (12) on the gradient term, faded by `f`).
     pub wrench: Vector6,
+    /// The fade (1 without `fade_in`).
     pub f: f64,
     /// Distance from the hand to the object's CoM, m.
     pub distance_m: f64,
@@ -139,6 +185,27 @@ pub fn project(tau: &Vector3<f64>, b: &Vector3<f64>, attractive: bool) -> Vector
     } else {
         *tau
     }
+}
+
+/// The text's P6 (eq. (12)): `τ_n - τ_t`, the component of `tau` along `b` reversed.
+pub fn negate(tau: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+    let n = b.norm();
+    if n < 1e-12 {
+        return *tau;
+    }
+    let bb = b / n;
+    let tangent = bb * tau.dot(&bb);
+    tau - tangent * 2.0
+}
+
+/// The damping `-B xd_M` of eq. (6) on the hand's twist, base frame.
+pub fn hg1_damping(params: &Hg1Params, twist: &Vector6) -> Vector6 {
+    let mut damping = Vector6::zeros();
+    for i in 0..3 {
+        damping[i] = -params.damping_n_s_per_m * twist[i];
+        damping[i + 3] = -params.damping_nm_s_per_rad * twist[i + 3];
+    }
+    damping
 }
 
 /// The HG-1 cue at the hand pose `world_from_hand` of an arm at `q` moving with `qd`
@@ -219,27 +286,32 @@ pub fn hg1_cue(
     let gradient_base = gradient_in_base(&gradient_object, &task.samples);
     let twist: Vector6 = jac_tcp * qd;
     let gradient: Vector6 = -gradient_base * params.km;
-    let mut damping = Vector6::zeros();
-    for i in 0..3 {
-        damping[i] = -params.damping_n_s_per_m * twist[i];
-        damping[i + 3] = -params.damping_nm_s_per_rad * twist[i + 3];
-    }
+    let damping = hg1_damping(params, &twist);
     let force = gradient.fixed_rows::<3>(0).into_owned();
     let to_object = task.world_from_object.translation.vector - world_from_hand.translation.vector;
-    let velocity = twist.fixed_rows::<3>(0).into_owned();
+    let mut velocity = twist.fixed_rows::<3>(0).into_owned();
+    if velocity.norm() < params.velocity_floor_m_per_s {
+        velocity = Vector3::zeros();
+    }
     let shaped_force = match params.projection {
         Projection::None => force,
         Projection::AttractiveTowardObject => project(&force, &to_object, true),
         Projection::CancelTowardObject => project(&force, &to_object, false),
         Projection::AttractiveAlongVelocity => project(&force, &velocity, true),
         Projection::CancelAlongVelocity => project(&force, &velocity, false),
+        Projection::NegateAlongVelocity => negate(&force, &velocity),
     };
     let mut shaped = gradient;
     shaped.fixed_rows_mut::<3>(0).copy_from(&shaped_force);
     let distance_m = to_object.norm();
-    let (f, _) =
-        super::cue::zone_function(distance_m, params.d1_m, params.d2_m, params.sigma_per_m2);
+    let f = if params.fade_in {
+        super::cue::zone_function(distance_m, params.d1_m, params.d2_m, params.sigma_per_m2).0
+    } else {
+        1.0
+    };
     Hg1Cue {
+        gradient,
+        shaped_gradient: shaped,
         raw_wrench: gradient + damping,
         wrench: (shaped + damping) * f,
         f,
@@ -268,6 +340,10 @@ mod tests {
         assert_eq!(project(&against, &b, true), Vector3::new(1.0, 2.0, 0.0));
         // A zero direction leaves the cue alone.
         assert_eq!(project(&tau, &Vector3::zeros(), false), tau);
+        // The text's P6: the component along B reversed, whatever its sign.
+        assert_eq!(negate(&tau, &b), Vector3::new(-1.0, 2.0, 0.0));
+        assert_eq!(negate(&against, &b), Vector3::new(1.0, 2.0, 0.0));
+        assert_eq!(negate(&tau, &Vector3::zeros()), tau);
     }
 }
 
@@ -315,6 +391,7 @@ mod continuation_tests {
                 samples: trajectory.sample(0.1).unwrap(),
                 obstacles: vec![wall],
                 cost,
+                contact: None,
             },
             wps[0].1,
         )
@@ -403,12 +480,24 @@ mod continuation_tests {
                 cue.raw_wrench[i]
             );
         }
-        // At the object the fade is full; far away there is no cue.
+        // The seed has no fade-in: far away the cue is the same law (f = 1). With the fade-in a
+        // scenario may ask for, at the object it is full and far away there is no cue.
         assert_eq!(cue.f, 1.0);
         let far = Isometry3::translation(0.0, 0.0, 0.5) * hand;
-        let mut m2 = memory.clone();
         let cue = hg1_cue(
-            &model, &mut data, &params, &task, &mut m2, &q, &qd, &far, &jac,
+            &model, &mut data, &params, &task, &mut memory.clone(), &q, &qd, &far, &jac,
+        );
+        assert_eq!(cue.f, 1.0);
+        let faded = Hg1Params {
+            fade_in: true,
+            ..params
+        };
+        let cue = hg1_cue(
+            &model, &mut data, &faded, &task, &mut memory.clone(), &q, &qd, &hand, &jac,
+        );
+        assert_eq!(cue.f, 1.0);
+        let cue = hg1_cue(
+            &model, &mut data, &faded, &task, &mut memory.clone(), &q, &qd, &far, &jac,
         );
         assert_eq!(cue.f, 0.0);
         assert_eq!(cue.wrench, Vector6::zeros());

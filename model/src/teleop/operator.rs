@@ -14,12 +14,19 @@
 //!   Ornstein–Uhlenbeck force). The hand's mass is added to the device's inertia by the device.
 //! - **Reaction delay**: every decision reads the percept (hand pose and twist, the cue force)
 //!   as it was `reaction_delay_secs` ago.
-//! - **Re-targeting**: when the perceived cue force pushes against the direction to the target
-//!   or sideways by more than a threshold, continuously for a dwell time, the operator takes the
-//!   candidate the cue points to (within `acos(retarget_min_cosine)` of the force, the one
-//!   nearest the force's line through the hand); a target the cue steered them away from is
-//!   not taken again.
-//!   Within `commit_distance_m` of the target the operator no longer re-targets.
+//! - **Decision time** (Hick 1952; Hyman 1953): after the reaction delay the operator chooses
+//!   among the task's grasp alternatives in `b log2(n + 1)` (`n` = 1 when the cue names the
+//!   target from the start).
+//! - **Compliance with force cues** (Abbink et al. 2012; Lee & See 2004): each correction
+//!   yields to the felt force by `compliance · F / K_hand` instead of fighting it; a force that
+//!   leads, consistently for `retarget_dwell_secs / compliance`, to another grasp (the cue's
+//!   equilibrium: HG-2's and P8/P9's target) against or across the way to the operator's
+//!   target makes that grasp the target; a target the cue steered them away from is not taken
+//!   again. A gradient cue without an equilibrium (HG-1) is only yielded to. Within
+//!   `commit_distance_m` of the target the operator no longer re-targets.
+//! - **Stalls**: a hand that gets no nearer its target by `stall_progress_m` for `stall_secs`
+//!   backs off to the pre-grasp pose and re-plans; on the second stall the target is given up
+//!   for the nearest other one.
 //! - **Depth perception**: through a camera view the part of an error along the line of sight
 //!   is misjudged; each planned movement scales it by `1 + e`, `e ~ N(0, depth_error_ratio)`.
 //!   The error shrinks with the distance left, so it costs corrective submovements, not
@@ -28,9 +35,15 @@
 //! - **Corrections** are planned once the seen hand has settled (slower than
 //!   `settle_speed_m_per_s`), so the lag of a moving hand is not mistaken for an error.
 //! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
-//!   up to the finger-swapped twin) and nearly still, the operator closes the gripper; held
-//!   still off the target but within the tolerances of another candidate (a cue holding the
-//!   hand there), they grasp that one (SPEC: "within tolerance of a candidate").
+//!   up to the finger-swapped twin) and nearly still, the operator checks visually for a time
+//!   that grows with the precision the grasp needs (Fitts' index of difficulty of the fingers'
+//!   clearance), then closes the gripper; under HG-2 a cue that has fallen below the force
+//!   detection threshold replaces the check (seed 000: the torques "converging to zero
+//!   informing the operator of reaching the desired grasp pose"). Held still off the target but
+//!   within the tolerances of another candidate (a cue holding the hand there), they grasp that
+//!   one (SPEC: "within tolerance of a candidate").
+//!
+//! docs/operator-model.md cites each mechanism and its defaults.
 //!
 //! Everything random comes from the `rng` the caller passes (the trial's operator stream).
 
@@ -83,12 +96,26 @@ pub struct OperatorParams {
     pub still_angular_speed_rad_per_s: f64,
     /// Cue force that counts as pushing elsewhere or repelling, N.
     pub retarget_force_n: f64,
-    /// How long the push must persist, s.
+    /// How long the push must persist (at full compliance), s.
     pub retarget_dwell_secs: f64,
-    /// Smallest cosine between the cue force and the direction to a new target.
-    pub retarget_min_cosine: f64,
-    /// At most this many re-targetings per trial.
-    pub max_retargets: u32,
+    /// Compliance with force cues, 0 (ignores them) ... 1: how far the operator yields to the
+    /// rendered force (a correction goes `compliance · F / K_hand` along it instead of fighting
+    /// it) and how readily they adopt a consistent cue's equilibrium as their target (after
+    /// `retarget_dwell_secs / compliance`). Abbink et al. 2012 (haptic shared control: the
+    /// operator's grip sets how much authority the guidance gets); Lee & See 2004 (reliance on
+    /// automation grows with trust).
+    pub cue_compliance: f64,
+    /// Hick–Hyman: the decision time grows by this per bit of choice, `b log2(n + 1)` for `n`
+    /// grasp alternatives (Hick 1952; Hyman 1953), s/bit.
+    pub hick_b_secs_per_bit: f64,
+    /// The smallest cue force the hand perceives, N (below it HG-2's torque has "fallen to
+    /// zero", seed 000's signal to close).
+    pub force_detection_n: f64,
+    /// A hand that gets no nearer its target by `stall_progress_m` for this long has stalled:
+    /// it backs off to the pre-grasp pose and re-plans; a target stalled on twice is given up, s.
+    pub stall_secs: f64,
+    /// The progress that counts against a stall, m.
+    pub stall_progress_m: f64,
     /// Within this distance of the target the operator is committed (no re-targeting), m.
     pub commit_distance_m: f64,
     /// A correction is planned only once the seen hand moves slower than this, m/s.
@@ -132,8 +159,11 @@ impl Default for OperatorParams {
             still_angular_speed_rad_per_s: 0.2,
             retarget_force_n: 1.5,
             retarget_dwell_secs: 0.3,
-            retarget_min_cosine: 0.0,
-            max_retargets: 8,
+            cue_compliance: 0.5,
+            hick_b_secs_per_bit: 0.15,
+            force_detection_n: 0.5,
+            stall_secs: 2.0,
+            stall_progress_m: 0.01,
             commit_distance_m: 0.02,
             settle_speed_m_per_s: 0.05,
             correction_gain: 0.8,
@@ -152,8 +182,11 @@ pub struct Percept {
     pub world_from_hand: Isometry3<f64>,
     /// Its twist, linear then angular.
     pub hand_twist: Vector6,
-    /// The cue force felt at the hand, base-frame axes, N.
+    /// The rendered cue force felt at the hand, base-frame axes, N.
     pub cue_force_n: Vector3<f64>,
+    /// Pool index of the grasp the cue's force field leads to (its equilibrium: HG-2's and
+    /// P8/P9's target); `None` for a cue without one (HG-1's gradient) or no cue.
+    pub cue_target: Option<usize>,
 }
 
 /// A candidate the operator may aim at.
@@ -162,6 +195,31 @@ pub struct OperatorTarget {
     /// Index in the pool.
     pub index: usize,
     pub world_from_grasp: Isometry3<f64>,
+    /// The fingers' width when closed on it (the object's width there), m.
+    pub opening_m: f64,
+}
+
+/// What the operator knows of the task and the policy before the first tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatorTask {
+    /// Grasp alternatives the operator weighs at the start (Hick–Hyman): the scenario's named
+    /// grasps on the object, 1 when the policy's cue names the target from the start.
+    pub choices: usize,
+    /// The policy's cue falls to zero at the desired grasp (HG-2): below `force_detection_n`
+    /// it replaces the visual check before closing (seed 000).
+    pub zero_force_means_arrived: bool,
+    /// The gripper's opening during the reach, m.
+    pub open_width_m: f64,
+}
+
+impl Default for OperatorTask {
+    fn default() -> Self {
+        OperatorTask {
+            choices: 1,
+            zero_force_means_arrived: false,
+            open_width_m: crate::panda::MAX_OPENING_M,
+        }
+    }
 }
 
 /// Which pose the operator is reaching for.
@@ -190,6 +248,8 @@ pub enum RetargetReason {
     Repelled,
     /// The cue pushed sideways.
     PulledElsewhere,
+    /// The hand stalled on the target twice.
+    Stalled,
 }
 
 /// What the operator decided this tick.
@@ -211,9 +271,19 @@ pub enum Decision {
 #[derive(Clone, Debug)]
 pub struct Operator {
     params: OperatorParams,
+    task: OperatorTask,
     targets: Vec<OperatorTarget>,
     current: usize,
     rejected: Vec<bool>,
+    /// Stalls per target.
+    stalls: Vec<u32>,
+    /// The nearest the seen hand has come to the target since the last progress, m, and when.
+    best_distance_m: f64,
+    progress_secs: f64,
+    /// The cue target the current push leads to.
+    push_target: Option<usize>,
+    /// When the visual check before closing ends (while the hand stays on the target).
+    check_until_secs: Option<f64>,
     stage: Stage,
     movement: Submovement,
     /// Ring buffer of percepts covering the reaction delay.
@@ -283,6 +353,7 @@ impl Operator {
     /// `dt_secs` sizes the delay buffer. `targets` must not be empty.
     pub fn new(
         params: OperatorParams,
+        task: OperatorTask,
         targets: Vec<OperatorTarget>,
         first: usize,
         world_from_start: Isometry3<f64>,
@@ -292,8 +363,14 @@ impl Operator {
         let n = targets.len();
         Operator {
             params,
+            task,
             current: first.min(n.saturating_sub(1)),
             rejected: vec![false; n],
+            stalls: vec![0; n],
+            best_distance_m: f64::INFINITY,
+            progress_secs: 0.0,
+            push_target: None,
+            check_until_secs: None,
             targets,
             stage: Stage::Start,
             movement: Submovement::new(world_from_start, world_from_start, 0.0, 1.0),
@@ -330,6 +407,36 @@ impl Operator {
         self.movement.at(time_secs)
     }
 
+    /// Hick–Hyman: the time to choose among the task's grasp alternatives, `b log2(n + 1)`, s.
+    pub fn decision_secs(&self) -> f64 {
+        self.params.hick_b_secs_per_bit * ((self.task.choices.max(1) + 1) as f64).log2()
+    }
+
+    /// The visual check before closing on target `k`: Fitts' index of difficulty of the
+    /// fingers' clearance, `b log2(1 + opening / clearance)`, with the clearance per side
+    /// `(open - width) / 2` (at least 1 mm): the tighter the fit, the longer the check, s.
+    pub fn check_secs(&self, k: usize) -> f64 {
+        let open = self.task.open_width_m;
+        let clearance = ((open - self.targets[k].opening_m) / 2.0).max(1e-3);
+        self.params.fitts_b_secs_per_bit * (1.0 + open / clearance).log2()
+    }
+
+    /// Take target `k` (stage by distance) and plan toward it.
+    fn take<R: Rng + ?Sized>(&mut self, k: usize, t: f64, seen: &Isometry3<f64>, rng: &mut R) {
+        self.current = k;
+        let far = (self.targets[k].world_from_grasp.translation.vector - seen.translation.vector)
+            .norm();
+        self.stage = if far > 2.0 * self.params.pre_grasp_offset_m {
+            Stage::PreGrasp
+        } else {
+            Stage::Grasp
+        };
+        self.best_distance_m = f64::INFINITY;
+        self.progress_secs = t;
+        self.check_until_secs = None;
+        self.plan(t, seen, None, rng);
+    }
+
     fn remember(&mut self, p: Percept) -> Percept {
         let cap = self.slots;
         if self.percepts.len() < cap {
@@ -358,8 +465,15 @@ impl Operator {
     }
 
     /// Plan a submovement starting at the current reference, correcting by what the operator
-    /// sees: `goal = ref + g (aim - hand)` (`g` = `correction_gain`) plus end-point noise.
-    fn plan<R: Rng + ?Sized>(&mut self, time_secs: f64, seen: &Isometry3<f64>, rng: &mut R) {
+    /// sees: `goal = ref + g (aim - hand)` (`g` = `correction_gain`) plus end-point noise, and,
+    /// with a cue force `force` felt, yielding to it by `compliance · F / K_hand`.
+    fn plan<R: Rng + ?Sized>(
+        &mut self,
+        time_secs: f64,
+        seen: &Isometry3<f64>,
+        force: Option<&Vector3<f64>>,
+        rng: &mut R,
+    ) {
         let aim = self.aim(self.stage, seen);
         let now = self.movement.at(time_secs).world_from_ref;
         let gain = self.params.correction_gain;
@@ -373,7 +487,17 @@ impl Operator {
                 error += u * (error.dot(&u) * misjudged);
             }
         }
-        let shift = error * gain;
+        let mut shift = error * gain;
+        // Yielding to the cue, except once committed (within `commit_distance_m` of the target
+        // the operator holds firm, as they no longer re-target there).
+        let committed = (self.targets[self.current].world_from_grasp.translation.vector
+            - seen.translation.vector)
+            .norm()
+            <= self.params.commit_distance_m;
+        if let (Some(f), true, false) = (force, self.params.hand_stiffness_n_per_m > 0.0, committed)
+        {
+            shift += f * (self.params.cue_compliance / self.params.hand_stiffness_n_per_m);
+        }
         let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis() * gain;
         let amplitude = shift.norm();
         let angle = turn.norm();
@@ -406,42 +530,6 @@ impl Operator {
         self.movement = Submovement::new(now, goal, time_secs, duration);
     }
 
-    /// The candidate the cue points to: among those within `acos(retarget_min_cosine)` of the
-    /// force's direction, the one nearest the force's line through the hand (its distance from
-    /// the ray, plus `rotation_radius_m` per radian of rotation up to the finger-swapped twin).
-    fn choose_new_target(
-        &self,
-        hand: &Vector3<f64>,
-        hand_rotation: &UnitQuaternion<f64>,
-        force: &Vector3<f64>,
-    ) -> Option<usize> {
-        let f = force.norm();
-        if f < 1e-12 {
-            return None;
-        }
-        let dir = force / f;
-        let mut best: Option<(usize, f64)> = None;
-        for (k, t) in self.targets.iter().enumerate() {
-            if k == self.current || self.rejected[k] {
-                continue;
-            }
-            let d = t.world_from_grasp.translation.vector - hand;
-            let n = d.norm();
-            if n < 1e-9 {
-                continue;
-            }
-            let along = d.dot(&dir);
-            let cos = along / n;
-            let miss = (d - dir * along).norm()
-                + self.params.rotation_radius_m
-                    * super::cue::twin_angle(&t.world_from_grasp.rotation, hand_rotation);
-            if cos >= self.params.retarget_min_cosine && best.is_none_or(|(_, b)| miss < b) {
-                best = Some((k, miss));
-            }
-        }
-        best.map(|(k, _)| k)
-    }
-
     /// One tick: read the percept (delayed internally), decide, and return the reference.
     pub fn step<R: Rng + ?Sized>(
         &mut self,
@@ -456,24 +544,16 @@ impl Operator {
         if self.targets.is_empty() {
             return (self.movement.at(t), decision);
         }
+        let force = seen.cue_force_n;
+        let felt = (force.norm() >= p.force_detection_n).then_some(&force);
         if self.stage == Stage::Start {
-            if t + 1e-12 >= p.reaction_delay_secs {
-                let far = (self.targets[self.current]
-                    .world_from_grasp
-                    .translation
-                    .vector
-                    - seen.world_from_hand.translation.vector)
-                    .norm();
-                self.stage = if far > 2.0 * p.pre_grasp_offset_m {
-                    Stage::PreGrasp
-                } else {
-                    Stage::Grasp
-                };
-                self.plan(t, &seen.world_from_hand, rng);
+            // The reaction delay, then the choice among the grasp alternatives (Hick–Hyman).
+            if t + 1e-12 >= p.reaction_delay_secs + self.decision_secs() {
+                let k = self.current;
+                self.take(k, t, &seen.world_from_hand, rng);
             }
             return (self.movement.at(t), decision);
         }
-        // Re-targeting on a persistent push.
         let hand = seen.world_from_hand.translation.vector;
         let to_target = self.targets[self.current]
             .world_from_grasp
@@ -481,7 +561,9 @@ impl Operator {
             .vector
             - hand;
         let dist = to_target.norm();
-        let force = seen.cue_force_n;
+        // Adopting the cue's equilibrium: a force that leads, consistently for the dwell, to
+        // another grasp than the operator's (against or across the way to their target) makes
+        // that grasp the target. The more compliant, the sooner; at 0, never.
         let (along, sideways) = if dist > 1e-6 {
             let u = to_target / dist;
             let a = force.dot(&u);
@@ -489,41 +571,90 @@ impl Operator {
         } else {
             (0.0, 0.0)
         };
+        let elsewhere = seen
+            .cue_target
+            .and_then(|i| self.targets.iter().position(|g| g.index == i))
+            .filter(|k| *k != self.current && !self.rejected[*k]);
         let pushing = dist > p.commit_distance_m
+            && p.cue_compliance > 0.0
+            && elsewhere.is_some()
             && (along < -p.retarget_force_n || sideways > p.retarget_force_n);
-        if pushing && t >= self.refractory_until_secs {
+        if pushing && t >= self.refractory_until_secs && elsewhere == self.push_target {
             self.push_secs += dt_secs;
         } else {
             self.push_secs = 0.0;
+            self.push_target = if pushing { elsewhere } else { None };
         }
-        if self.push_secs >= p.retarget_dwell_secs && self.retargets < p.max_retargets {
+        if let (Some(k), true) = (
+            elsewhere,
+            self.push_secs >= p.retarget_dwell_secs / p.cue_compliance.max(1e-9),
+        ) {
             self.push_secs = 0.0;
+            self.push_target = None;
             self.refractory_until_secs = t + p.retarget_dwell_secs;
-            if let Some(k) = self.choose_new_target(&hand, &seen.world_from_hand.rotation, &force) {
-                let reason = if along < -p.retarget_force_n {
-                    RetargetReason::Repelled
-                } else {
-                    RetargetReason::PulledElsewhere
-                };
-                // The cue steered the operator away: they do not go back to this target.
+            let reason = if along < -p.retarget_force_n {
+                RetargetReason::Repelled
+            } else {
+                RetargetReason::PulledElsewhere
+            };
+            // The cue steered the operator away: they do not go back to this target.
+            self.rejected[self.current] = true;
+            let from = self.targets[self.current].index;
+            self.retargets += 1;
+            self.take(k, t, &seen.world_from_hand, rng);
+            decision = Decision::Retarget {
+                from,
+                to: self.targets[k].index,
+                reason,
+            };
+            return (self.movement.at(t), decision);
+        }
+        // Stall: no progress toward the target for `stall_secs` (not within the commit
+        // distance, where the last corrections are smaller than the progress that counts).
+        if dist < self.best_distance_m - p.stall_progress_m
+            || !self.best_distance_m.is_finite()
+            || dist <= p.commit_distance_m
+        {
+            self.best_distance_m = dist;
+            self.progress_secs = t;
+        } else if t - self.progress_secs >= p.stall_secs {
+            self.stalls[self.current] += 1;
+            if self.stalls[self.current] >= 2 {
+                // Given up: the nearest target not given up or rejected.
                 self.rejected[self.current] = true;
-                let from = self.targets[self.current].index;
-                self.current = k;
-                self.retargets += 1;
-                let far = (self.targets[k].world_from_grasp.translation.vector - hand).norm();
-                self.stage = if far > 2.0 * p.pre_grasp_offset_m {
-                    Stage::PreGrasp
-                } else {
-                    Stage::Grasp
-                };
-                self.plan(t, &seen.world_from_hand, rng);
-                decision = Decision::Retarget {
-                    from,
-                    to: self.targets[k].index,
-                    reason,
-                };
-                return (self.movement.at(t), decision);
+                let next = self
+                    .targets
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| !self.rejected[*k])
+                    .min_by(|(_, a), (_, b)| {
+                        let da = (a.world_from_grasp.translation.vector - hand).norm();
+                        let db = (b.world_from_grasp.translation.vector - hand).norm();
+                        da.total_cmp(&db)
+                    })
+                    .map(|(k, _)| k);
+                if let Some(k) = next {
+                    let from = self.targets[self.current].index;
+                    self.retargets += 1;
+                    self.take(k, t, &seen.world_from_hand, rng);
+                    return (
+                        self.movement.at(t),
+                        Decision::Retarget {
+                            from,
+                            to: self.targets[k].index,
+                            reason: RetargetReason::Stalled,
+                        },
+                    );
+                }
+                self.rejected[self.current] = false;
             }
+            // Back off to the pre-grasp pose and plan again from there.
+            self.stage = Stage::PreGrasp;
+            self.best_distance_m = f64::INFINITY;
+            self.progress_secs = t;
+            self.check_until_secs = None;
+            self.plan(t, &seen.world_from_hand, felt, rng);
+            return (self.movement.at(t), decision);
         }
         // The end of the current submovement, seen through the delay, once the hand settles.
         let seen_speed = seen.hand_twist.fixed_rows::<3>(0).norm();
@@ -536,30 +667,43 @@ impl Operator {
             match self.stage {
                 Stage::PreGrasp if err_m < p.pre_grasp_tolerance_m => {
                     self.stage = Stage::Grasp;
-                    self.plan(t, &seen.world_from_hand, rng);
+                    self.plan(t, &seen.world_from_hand, felt, rng);
                 }
                 Stage::Grasp => {
                     let v = seen.hand_twist.fixed_rows::<3>(0).norm();
                     let w = seen.hand_twist.fixed_rows::<3>(3).norm();
                     let still = v < p.still_speed_m_per_s && w < p.still_angular_speed_rad_per_s;
                     let on_target = err_m < p.grasp_tolerance_m && err_rad < p.grasp_tolerance_rad;
-                    match (still, on_target, self.graspable(&seen.world_from_hand)) {
-                        (true, true, _) => {
-                            decision = Decision::Grasp {
-                                index: self.targets[self.current].index,
-                            };
-                        }
+                    let on = match (still, on_target, self.graspable(&seen.world_from_hand)) {
+                        (true, true, _) => Some(self.current),
                         // Held off the target but on another candidate: grasp that one.
-                        (true, false, Some(k)) => {
+                        (true, false, Some(k)) => Some(k),
+                        (_, true, _) => None,
+                        _ => {
+                            self.check_until_secs = None;
+                            self.plan(t, &seen.world_from_hand, felt, rng);
+                            None
+                        }
+                    };
+                    if let Some(k) = on {
+                        // The visual check before closing, unless HG-2's torque has fallen to
+                        // zero (seed 000: "informing the operator of reaching the desired grasp
+                        // pose and allowing to perform grasping operation").
+                        let arrived = self.task.zero_force_means_arrived && felt.is_none();
+                        let until = *self.check_until_secs.get_or_insert(if arrived {
+                            t
+                        } else {
+                            t + self.check_secs(k)
+                        });
+                        if t + 1e-12 >= until {
+                            self.check_until_secs = None;
                             decision = Decision::Grasp {
                                 index: self.targets[k].index,
                             };
                         }
-                        (_, true, _) => {}
-                        _ => self.plan(t, &seen.world_from_hand, rng),
                     }
                 }
-                _ => self.plan(t, &seen.world_from_hand, rng),
+                _ => self.plan(t, &seen.world_from_hand, felt, rng),
             }
         }
         (self.movement.at(t), decision)
@@ -613,7 +757,16 @@ mod tests {
                 Translation3::new(x, y, z),
                 UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
             ),
+            opening_m: 0.02,
         }
+    }
+
+    fn operator(
+        params: OperatorParams,
+        targets: Vec<OperatorTarget>,
+        start: Isometry3<f64>,
+    ) -> Operator {
+        Operator::new(params, OperatorTask::default(), targets, 0, start, 1e-3)
     }
 
     /// An ideal device: the hand pose follows the reference exactly (no cue).
@@ -627,6 +780,7 @@ mod tests {
                 world_from_hand: r.world_from_ref,
                 hand_twist: r.velocity,
                 cue_force_n: Vector3::zeros(),
+                cue_target: None,
             };
             let (_, d) = op.step(percept, dt, rng);
             if let Decision::Grasp { index } = d {
@@ -643,13 +797,11 @@ mod tests {
             UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
         );
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut op = Operator::new(
-            OperatorParams::default(),
-            vec![target_at(0.55, -0.2, 0.05)],
-            0,
-            start,
-            1e-3,
-        );
+        let mut op = operator(
+                OperatorParams::default(),
+                vec![target_at(0.55, -0.2, 0.05)],
+                start,
+            );
         let (t, index) = run_ideal(&mut op, 10.0, &mut rng).expect("grasps");
         assert_eq!(index, 7);
         // Two Fitts movements of about 0.5 m and 6 cm, plus the delays.
@@ -664,12 +816,10 @@ mod tests {
         );
         let run = |seed| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut op = Operator::new(
+            let mut op = operator(
                 OperatorParams::default(),
                 vec![target_at(0.55, -0.2, 0.05)],
-                0,
                 start,
-                1e-3,
             );
             run_ideal(&mut op, 10.0, &mut rng).unwrap().0
         };
@@ -693,15 +843,16 @@ mod tests {
         b.index = 2;
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let params = OperatorParams::default();
-        let mut op = Operator::new(params, vec![a, b], 0, start, 1e-3);
+        let mut op = operator(params, vec![a, b], start);
         let mut retarget = None;
-        for k in 0..2000 {
+        for k in 0..4000 {
             let t = k as f64 * 1e-3;
             let percept = Percept {
                 time_secs: t,
                 world_from_hand: start,
                 hand_twist: Vector6::zeros(),
                 cue_force_n: Vector3::new(0.0, 3.0, 0.0),
+                cue_target: Some(2),
             };
             if let (_, Decision::Retarget { from, to, reason }) = op.step(percept, 1e-3, &mut rng) {
                 retarget = Some((t, from, to, reason));
@@ -710,9 +861,12 @@ mod tests {
         }
         let (t, from, to, reason) = retarget.expect("retargets");
         assert_eq!((from, to, reason), (1, 2, RetargetReason::PulledElsewhere));
-        // Not before the reaction delay plus the dwell.
+        // Not before the reaction delay, the decision and the dwell at this compliance.
         assert!(
-            t >= params.reaction_delay_secs + params.retarget_dwell_secs - 1e-9,
+            t >= params.reaction_delay_secs
+                + op.decision_secs()
+                + params.retarget_dwell_secs / params.cue_compliance
+                - 1e-9,
             "{t}"
         );
         assert_eq!(op.target_index(), Some(2));
@@ -728,16 +882,10 @@ mod tests {
     ) -> Vector3<f64> {
         let down = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0);
         let start = Isometry3::from_parts(Translation3::from(hand), down);
-        let mut op = Operator::new(
-            params,
-            vec![target_at(target.x, target.y, target.z)],
-            0,
-            start,
-            1e-3,
-        );
+        let mut op = operator(params, vec![target_at(target.x, target.y, target.z)], start);
         op.stage = Stage::Grasp;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        op.plan(0.0, &start, &mut rng);
+        op.plan(0.0, &start, None, &mut rng);
         op.movement.end.translation.vector
     }
 
@@ -786,12 +934,10 @@ mod tests {
     #[test]
     fn motor_noise_has_the_stationary_deviation() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let mut op = Operator::new(
+        let mut op = operator(
             OperatorParams::default(),
             vec![target_at(0.5, 0.0, 0.1)],
-            0,
             Isometry3::identity(),
-            1e-3,
         );
         let n = 200_000;
         let mut sum2 = 0.0;
@@ -801,6 +947,189 @@ mod tests {
         let sd = (sum2 / n as f64).sqrt();
         let want = OperatorParams::default().force_noise_n;
         assert!((sd - want).abs() < 0.1 * want, "{sd} vs {want}");
+    }
+
+    #[test]
+    fn the_decision_time_follows_hick_hyman() {
+        let p = OperatorParams::default();
+        let start = Isometry3::identity();
+        for (n, bits) in [(1usize, 1.0f64), (3, 2.0), (7, 3.0)] {
+            let op = Operator::new(
+                p,
+                OperatorTask {
+                    choices: n,
+                    ..OperatorTask::default()
+                },
+                vec![target_at(0.5, 0.0, 0.1)],
+                0,
+                start,
+                1e-3,
+            );
+            assert!((op.decision_secs() - p.hick_b_secs_per_bit * bits).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_visual_check_grows_with_the_precision_the_grasp_needs() {
+        let p = OperatorParams::default();
+        let open = OperatorTask::default().open_width_m;
+        let mut loose = target_at(0.5, 0.0, 0.1);
+        loose.opening_m = 0.02;
+        let mut tight = loose;
+        tight.opening_m = open - 0.01;
+        let op = operator(p, vec![loose, tight], Isometry3::identity());
+        // Fitts' index of difficulty of the clearance per side: (0.08-0.02)/2 = 3 cm and 5 mm.
+        let want = |clearance: f64| p.fitts_b_secs_per_bit * (1.0 + open / clearance).log2();
+        assert!((op.check_secs(0) - want((open - 0.02) / 2.0)).abs() < 1e-12);
+        assert!((op.check_secs(1) - want(0.005)).abs() < 1e-12);
+        assert!(op.check_secs(1) > op.check_secs(0));
+    }
+
+    /// Time to grasp on an ideal device with a constant felt force `force` (N) throughout.
+    fn grasp_time(task: OperatorTask, force: f64) -> f64 {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let params = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            ..OperatorParams::default()
+        };
+        let mut op = Operator::new(
+            params,
+            task,
+            vec![target_at(0.55, -0.2, 0.05)],
+            0,
+            start,
+            1e-3,
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for k in 0..20_000 {
+            let t = k as f64 * 1e-3;
+            let r = op.reference(t);
+            let percept = Percept {
+                time_secs: t,
+                world_from_hand: r.world_from_ref,
+                hand_twist: r.velocity,
+                cue_force_n: Vector3::new(0.0, 0.0, force),
+                cue_target: Some(7),
+            };
+            if let (_, Decision::Grasp { .. }) = op.step(percept, 1e-3, &mut rng) {
+                return t;
+            }
+        }
+        panic!("no grasp");
+    }
+
+    #[test]
+    fn hg2s_torque_falling_to_zero_replaces_the_visual_check() {
+        let hg2 = OperatorTask {
+            zero_force_means_arrived: true,
+            ..OperatorTask::default()
+        };
+        // No force felt at the grasp under HG-2: no check; a force still felt: the check.
+        // (The force is along z, the target's approach axis, below the re-target threshold.)
+        let op = operator(
+            OperatorParams::default(),
+            vec![target_at(0.55, -0.2, 0.05)],
+            Isometry3::identity(),
+        );
+        let check = op.check_secs(0);
+        let without = grasp_time(hg2, 0.0);
+        let with = grasp_time(hg2, 1.0);
+        let other_law = grasp_time(OperatorTask::default(), 0.0);
+        assert!((with - without - check).abs() < 0.01, "{with} {without} {check}");
+        assert!((other_law - with).abs() < 0.01, "{other_law} {with}");
+    }
+
+    #[test]
+    fn a_hand_that_makes_no_progress_backs_off_then_gives_the_target_up() {
+        // The seen hand never moves (a jammed arm): after stall_secs the operator backs off
+        // (a new plan toward the pre-grasp), after twice that they give the target up for the
+        // other one.
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.3),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let mut a = target_at(0.6, 0.0, 0.05);
+        a.index = 1;
+        let mut b = target_at(0.3, 0.3, 0.05);
+        b.index = 2;
+        let p = OperatorParams::default();
+        let mut op = operator(p, vec![a, b], start);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut decisions = Vec::new();
+        for k in 0..10_000 {
+            let t = k as f64 * 1e-3;
+            let percept = Percept {
+                time_secs: t,
+                world_from_hand: start,
+                hand_twist: Vector6::zeros(),
+                cue_force_n: Vector3::zeros(),
+                cue_target: None,
+            };
+            if let (_, Decision::Retarget { from, to, reason }) = op.step(percept, 1e-3, &mut rng) {
+                decisions.push((t, from, to, reason));
+            }
+        }
+        let (t, from, to, reason) = decisions[0];
+        assert_eq!((from, to, reason), (1, 2, RetargetReason::Stalled));
+        let start_secs = p.reaction_delay_secs + op.decision_secs();
+        assert!((t - (start_secs + 2.0 * p.stall_secs)).abs() < 0.01, "{t}");
+        assert_eq!(op.target_index(), Some(2));
+    }
+
+    #[test]
+    fn an_operator_who_ignores_cues_never_adopts_one() {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.3),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let mut a = target_at(0.6, 0.0, 0.05);
+        a.index = 1;
+        let mut b = target_at(0.6, 0.3, 0.05);
+        b.index = 2;
+        let params = OperatorParams {
+            cue_compliance: 0.0,
+            stall_secs: 100.0,
+            ..OperatorParams::default()
+        };
+        let mut op = operator(params, vec![a, b], start);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for k in 0..5000 {
+            let percept = Percept {
+                time_secs: k as f64 * 1e-3,
+                world_from_hand: start,
+                hand_twist: Vector6::zeros(),
+                cue_force_n: Vector3::new(0.0, 3.0, 0.0),
+                cue_target: Some(2),
+            };
+            let (_, d) = op.step(percept, 1e-3, &mut rng);
+            assert!(!matches!(d, Decision::Retarget { .. }), "tick {k}");
+        }
+        assert_eq!(op.target_index(), Some(1));
+    }
+
+    #[test]
+    fn a_compliant_operator_yields_to_the_force() {
+        // The planned goal moves along the felt force by compliance · F / K_hand.
+        let down = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0);
+        let hand = Isometry3::from_parts(Translation3::new(0.5, 0.0, 0.2), down);
+        let params = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            ..OperatorParams::default()
+        };
+        let goal = |force: Option<&Vector3<f64>>| {
+            let mut op = operator(params, vec![target_at(0.5, 0.1, 0.2)], hand);
+            op.stage = Stage::Grasp;
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            op.plan(0.0, &hand, force, &mut rng);
+            op.movement.at(100.0).world_from_ref.translation.vector
+        };
+        let f = Vector3::new(3.0, 0.0, 0.0);
+        let shift = goal(Some(&f)) - goal(None);
+        let want = f * (params.cue_compliance / params.hand_stiffness_n_per_m);
+        assert!((shift - want).norm() < 1e-12, "{shift:?} vs {want:?}");
     }
 
     #[test]
