@@ -189,24 +189,30 @@ impl Drop for TempDir {
 /// the recorded name in `work` (the name is part of the log).
 fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Result<()> {
     let missing = |what: &str| anyhow!("{}: no {what} in the metadata", golden.display());
-    let run = log
-        .metadata_named(graspcue_log::mcap_write::METADATA_RUN)
-        .ok_or_else(|| missing("record \"graspcue\""))?;
-    let sc = log
-        .metadata_named(graspcue_log::mcap_write::METADATA_SCENARIO)
+    let meta = log.log_meta();
+    let run = meta.run.ok_or_else(|| missing("record \"graspcue\""))?;
+    let sc = meta
+        .scenario
         .ok_or_else(|| missing("record \"scenario\""))?;
-    let get = |m: &graspcue_log::mcap_read::MetadataRecord, k: &str| {
-        m.entries
-            .get(k)
-            .cloned()
-            .ok_or_else(|| missing(&format!("{}.{k}", m.name)))
+    let command = run
+        .command
+        .clone()
+        .ok_or_else(|| missing("graspcue.command"))?;
+    let seed: u64 = match (
+        run.seed,
+        run.extra.contains_key(graspcue_log::run_meta::SEED),
+    ) {
+        (Some(seed), _) => seed,
+        (None, true) => {
+            return Err(anyhow!(
+                "{}: graspcue.seed is not a number",
+                golden.display()
+            ))
+        }
+        (None, false) => return Err(missing("graspcue.seed")),
     };
-    let command = get(run, "command")?;
-    let seed: u64 = get(run, "seed")?
-        .parse()
-        .map_err(|_| anyhow!("{}: graspcue.seed is not a number", golden.display()))?;
-    let name = get(sc, "name")?;
-    let text = get(sc, "text")?;
+    let name = sc.name.ok_or_else(|| missing("scenario.name"))?;
+    let text = sc.text.ok_or_else(|| missing("scenario.text"))?;
     let file_name = Path::new(&name)
         .file_name()
         .filter(|n| !n.is_empty())
@@ -223,7 +229,10 @@ fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Resul
         .with_context(|| format!("{}: the scenario in its metadata", golden.display()))?;
     match command.as_str() {
         "record" => {
-            let policy = get(run, "policy")?;
+            let policy = run
+                .policy
+                .clone()
+                .ok_or_else(|| missing("graspcue.policy"))?;
             let id: graspcue_model::teleop::cue::PolicyId =
                 policy
                     .parse()
@@ -236,10 +245,7 @@ fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Resul
                 .ok_or_else(|| anyhow!("{}: policy {id} is not available", golden.display()))?;
             // A log that carried the mesh URDF is re-recorded with it.
             let extras = graspcue_record::trial::RecordExtras {
-                urdf_mesh_uri: run
-                    .entries
-                    .get(graspcue_record::trial::URDF_MESHES_KEY)
-                    .cloned(),
+                urdf_mesh_uri: run.urdf_meshes.clone(),
                 tap: None,
             };
             let (result, _) = graspcue_record::trial::record_trial_with(

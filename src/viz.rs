@@ -168,7 +168,7 @@ fn export_live(
     let (summary, delivered) = ex
         .finish_delivered(LIVE_DELIVERY_TIMEOUT)
         .map_err(|e| e.to_string())?;
-    Ok((summary, delivered.err()))
+    Ok((summary, delivered.err().map(|e| e.to_string())))
 }
 
 /// `host:port` of a gRPC URL (`rerun+http://host:port/proxy`), for a check that something

@@ -47,10 +47,14 @@ fn stats(c: &[&GraspCandidate]) -> ClassStats {
 
 /// Summarise the last ranking of a grasp log.
 pub fn summarize(path: &Path) -> Result<PoolSummary, AnalyzeError> {
-    let log = read_file(path).map_err(|e| AnalyzeError::Log(e.to_string()))?;
+    let log = read_file(path).map_err(|source| AnalyzeError::Log {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let scenario = log
-        .metadata_named("scenario")
-        .and_then(|m| m.entries.get("name").cloned())
+        .log_meta()
+        .scenario
+        .and_then(|m| m.name)
         .unwrap_or_default();
     let ranking = log
         .typed(&topics::GRASP_RANKING)

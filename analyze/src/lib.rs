@@ -24,15 +24,33 @@ use std::path::{Path, PathBuf};
 /// Errors of the analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum AnalyzeError {
-    /// A log could not be read or understood.
-    #[error("{0}")]
-    Log(String),
+    /// A log could not be read.
+    #[error("{path}: {source}")]
+    Log {
+        path: PathBuf,
+        #[source]
+        source: graspcue_log::LogError,
+    },
+    /// The scenario in a log's metadata does not load.
+    #[error("{path}: the logged scenario: {source}")]
+    LoggedScenario {
+        path: PathBuf,
+        #[source]
+        source: graspcue_log::scenario::ScenarioError,
+    },
     /// Something the analysis needs is missing.
     #[error("{0}")]
     Missing(String),
-    /// A table could not be built or written.
+    /// A table could not be built.
     #[error("table: {0}")]
-    Table(String),
+    Table(#[from] polars::prelude::PolarsError),
+    /// A table could not be written into this file.
+    #[error("table: {path}: {source}")]
+    TableFile {
+        path: PathBuf,
+        #[source]
+        source: polars::prelude::PolarsError,
+    },
     /// A figure could not be drawn.
     #[error("figure {path}: {problem}")]
     Figure { path: PathBuf, problem: String },

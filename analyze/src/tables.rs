@@ -22,10 +22,6 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-fn pe(e: PolarsError) -> AnalyzeError {
-    AnalyzeError::Table(e.to_string())
-}
-
 /// The file name of a trial's log (its id in every table).
 pub fn trial_id(t: &TrialData) -> String {
     t.path
@@ -138,7 +134,7 @@ pub fn ticks_frame(trials: &[&TrialData]) -> Result<DataFrame, AnalyzeError> {
             std::mem::take(v),
         ));
     }
-    DataFrame::new(n, cols).map_err(pe)
+    DataFrame::new(n, cols).map_err(AnalyzeError::from)
 }
 
 /// The joint states of one log's ticks, one row per row of [`ticks_frame`] for that log (the
@@ -165,7 +161,7 @@ pub fn joint_states_frame(log: &LogContents) -> Result<DataFrame, AnalyzeError> 
     joint_columns(&mut cols, "slave", &slave);
     let master: Vec<Option<&JointState>> = ticks.iter().map(|(t, _)| master.get(t)).collect();
     joint_columns(&mut cols, "master", &master);
-    DataFrame::new(n, cols).map_err(pe)
+    DataFrame::new(n, cols).map_err(AnalyzeError::from)
 }
 
 /// `<prefix>_<joint>_{position,velocity,effort}` for each joint of the first message present.
@@ -272,7 +268,7 @@ pub fn pool_frame(t: &TrialData) -> Result<DataFrame, AnalyzeError> {
             ),
         ],
     )
-    .map_err(pe)
+    .map_err(AnalyzeError::from)
 }
 
 /// One row per trial log.
@@ -410,7 +406,7 @@ impl TrialColumns {
                 Column::new("messages_lost".into(), self.lost),
             ],
         )
-        .map_err(pe)
+        .map_err(AnalyzeError::from)
     }
 }
 
@@ -468,25 +464,17 @@ pub fn policies_frame(trials: &DataFrame) -> Result<DataFrame, AnalyzeError> {
                 .alias("cue_velocity_agreement"),
         ])
         .sort(["task", "policy"], SortMultipleOptions::default())
-        .collect()
-        .map_err(pe)?;
+        .collect()?;
     // The intervals, from the group's counts.
     let get_u = |name: &str| -> Result<Vec<u32>, AnalyzeError> {
-        Ok(g.column(name)
-            .map_err(pe)?
-            .u32()
-            .map_err(pe)?
+        Ok(g.column(name)?
+            .u32()?
             .iter()
             .map(|v| v.unwrap_or(0))
             .collect())
     };
     let get_f = |name: &str| -> Result<Vec<Option<f64>>, AnalyzeError> {
-        Ok(g.column(name)
-            .map_err(pe)?
-            .f64()
-            .map_err(pe)?
-            .iter()
-            .collect())
+        Ok(g.column(name)?.f64()?.iter().collect())
     };
     let n = get_u("n")?;
     let n_grasped = get_u("n_grasped")?;
@@ -500,10 +488,8 @@ pub fn policies_frame(trials: &DataFrame) -> Result<DataFrame, AnalyzeError> {
         time_hi.push(mean[i].zip(hw).map(|(m, h)| m + h));
     }
     let mut out = g.clone();
-    out.with_column(Column::new("time_ci95_lo_secs".into(), time_lo))
-        .map_err(pe)?;
-    out.with_column(Column::new("time_ci95_hi_secs".into(), time_hi))
-        .map_err(pe)?;
+    out.with_column(Column::new("time_ci95_lo_secs".into(), time_lo))?;
+    out.with_column(Column::new("time_ci95_hi_secs".into(), time_hi))?;
     for (count, denom_grasped, name) in [
         ("successes", false, "success"),
         ("collisions", false, "collision"),
@@ -519,12 +505,9 @@ pub fn policies_frame(trials: &DataFrame) -> Result<DataFrame, AnalyzeError> {
             lo.push(w.map(|w| w.0));
             hi.push(w.map(|w| w.1));
         }
-        out.with_column(Column::new(format!("{name}_rate").into(), rate))
-            .map_err(pe)?;
-        out.with_column(Column::new(format!("{name}_ci95_lo").into(), lo))
-            .map_err(pe)?;
-        out.with_column(Column::new(format!("{name}_ci95_hi").into(), hi))
-            .map_err(pe)?;
+        out.with_column(Column::new(format!("{name}_rate").into(), rate))?;
+        out.with_column(Column::new(format!("{name}_ci95_lo").into(), lo))?;
+        out.with_column(Column::new(format!("{name}_ci95_hi").into(), hi))?;
     }
     Ok(out)
 }
@@ -541,7 +524,10 @@ pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<(), AnalyzeError> {
     CsvWriter::new(std::io::BufWriter::new(file))
         .include_header(true)
         .finish(df)
-        .map_err(|e| AnalyzeError::Table(format!("{}: {e}", path.display())))
+        .map_err(|source| AnalyzeError::TableFile {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// Write a frame as Parquet (zstd).
@@ -550,7 +536,10 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), AnalyzeError
     ParquetWriter::new(std::io::BufWriter::new(file))
         .finish(df)
         .map(|_| ())
-        .map_err(|e| AnalyzeError::Table(format!("{}: {e}", path.display())))
+        .map_err(|source| AnalyzeError::TableFile {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// One row of [`policies_frame`], as Rust values (for the figures, the claims and the report).
@@ -582,32 +571,25 @@ pub struct GroupRow {
 pub fn group_rows(df: &DataFrame) -> Result<Vec<GroupRow>, AnalyzeError> {
     let s = |name: &str| -> Result<Vec<String>, AnalyzeError> {
         Ok(df
-            .column(name)
-            .map_err(pe)?
-            .str()
-            .map_err(pe)?
+            .column(name)?
+            .str()?
             .iter()
             .map(|v| v.unwrap_or_default().to_string())
             .collect())
     };
     let u = |name: &str| -> Result<Vec<usize>, AnalyzeError> {
         Ok(df
-            .column(name)
-            .map_err(pe)?
-            .cast(&DataType::Float64)
-            .map_err(pe)?
-            .f64()
-            .map_err(pe)?
+            .column(name)?
+            .cast(&DataType::Float64)?
+            .f64()?
             .iter()
             .map(|v| v.unwrap_or(0.0).round() as usize)
             .collect())
     };
     let f = |name: &str| -> Result<Vec<Option<f64>>, AnalyzeError> {
         Ok(df
-            .column(name)
-            .map_err(pe)?
-            .f64()
-            .map_err(pe)?
+            .column(name)?
+            .f64()?
             .iter()
             .map(|v| v.filter(|x| x.is_finite()))
             .collect())

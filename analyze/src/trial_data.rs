@@ -179,10 +179,6 @@ pub struct TrialData {
     pub messages_lost: u64,
 }
 
-fn log_err(path: &Path, e: impl std::fmt::Display) -> AnalyzeError {
-    AnalyzeError::Log(format!("{}: {e}", path.display()))
-}
-
 fn nanos_to_secs(t: u64) -> f64 {
     t as f64 * 1e-9
 }
@@ -190,32 +186,34 @@ fn nanos_to_secs(t: u64) -> f64 {
 impl TrialData {
     /// Read a graspcue log (trial or grasp log).
     pub fn read(path: &Path) -> Result<TrialData, AnalyzeError> {
-        let log = read_file(path).map_err(|e| log_err(path, e))?;
+        let log = read_file(path).map_err(|source| AnalyzeError::Log {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_contents(path, &log)
     }
 
     /// Analyse an already-read log.
     pub fn from_contents(path: &Path, log: &LogContents) -> Result<TrialData, AnalyzeError> {
-        let run = log.metadata_named("graspcue").ok_or_else(|| {
+        let meta = log.log_meta();
+        let run = meta.run.ok_or_else(|| {
             AnalyzeError::Missing(format!(
                 "{}: no graspcue run metadata (a log from another recorder?)",
                 path.display()
             ))
         })?;
-        let text = log
-            .metadata_named("scenario")
-            .and_then(|m| m.entries.get("text").cloned())
-            .ok_or_else(|| {
-                AnalyzeError::Missing(format!("{}: no scenario metadata", path.display()))
+        let logged = meta.scenario.unwrap_or_default();
+        let text = logged.text.as_deref().ok_or_else(|| {
+            AnalyzeError::Missing(format!("{}: no scenario metadata", path.display()))
+        })?;
+        let scenario =
+            Scenario::from_text(Path::new(logged.file_name()), text).map_err(|source| {
+                AnalyzeError::LoggedScenario {
+                    path: path.to_path_buf(),
+                    source,
+                }
             })?;
-        let scenario_file = log
-            .metadata_named("scenario")
-            .and_then(|m| m.entries.get("name").cloned())
-            .unwrap_or_else(|| "scenario.toml".into());
-        let scenario = Scenario::from_text(Path::new(&scenario_file), &text)
-            .map_err(|e| log_err(path, format!("the logged scenario: {e}")))?;
-        let entry = |k: &str| run.entries.get(k).cloned().unwrap_or_default();
-        let seed = entry("seed").parse().unwrap_or(scenario.seed);
+        let seed = run.seed.unwrap_or(scenario.seed);
 
         let events: Vec<(f64, TrialEvent)> = log
             .typed(&topics::TRIAL_EVENTS)
@@ -376,9 +374,9 @@ impl TrialData {
         Ok(TrialData {
             path: path.to_path_buf(),
             scenario: scenario.file.name.clone(),
-            policy: entry("policy"),
+            policy: run.policy.unwrap_or_default(),
             seed,
-            master: entry("master"),
+            master: run.master.unwrap_or_default(),
             ticks,
             events,
             pool,

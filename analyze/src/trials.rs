@@ -31,14 +31,15 @@ pub struct TrialSummary {
 
 /// Read a trial log's summary.
 pub fn summarize(path: &Path) -> Result<TrialSummary, AnalyzeError> {
-    let log = read_file(path).map_err(|e| AnalyzeError::Log(format!("{}: {e}", path.display())))?;
-    let run = log
-        .metadata_named("graspcue")
+    let log = read_file(path).map_err(|source| AnalyzeError::Log {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let meta = log.log_meta();
+    let run = meta
+        .run
         .ok_or_else(|| AnalyzeError::Missing(format!("{}: no run metadata", path.display())))?;
-    let scenario_text = log
-        .metadata_named("scenario")
-        .and_then(|m| m.entries.get("text").cloned())
-        .unwrap_or_default();
+    let scenario_text = meta.scenario.and_then(|m| m.text).unwrap_or_default();
     let scenario = scenario_text
         .lines()
         .find_map(|l| l.trim().strip_prefix("name = "))
@@ -60,12 +61,8 @@ pub fn summarize(path: &Path) -> Result<TrialSummary, AnalyzeError> {
     Ok(TrialSummary {
         path: path.to_path_buf(),
         scenario,
-        policy: run.entries.get("policy").cloned().unwrap_or_default(),
-        seed: run
-            .entries
-            .get("seed")
-            .and_then(|s| s.parse().ok())
-            .unwrap_or_default(),
+        policy: run.policy.unwrap_or_default(),
+        seed: run.seed.unwrap_or_default(),
         outcome: end.1.detail.clone(),
         time_to_grasp_secs: grasp.map(|(t, _)| *t as f64 * 1e-9),
         grasped: grasp.map(|(_, e)| e.value as usize),

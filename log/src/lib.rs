@@ -19,6 +19,7 @@
 //! - [`topics`]: the typed topic table (see there, and below).
 //! - [`mcap_write`]: [`mcap_write::LogWriter`], streaming chunked writer (zstd, lz4, none),
 //!   QoS metadata, run/scenario metadata, attachments, finish on drop.
+//! - [`run_meta`]: the run and scenario metadata records of a log, read back typed.
 //! - [`mcap_read`]: robust reader ([`mcap_read::read_file`]) returning what survived and a
 //!   [`mcap_read::DamageReport`]; [`mcap_read::recover`] rewrites a damaged file.
 //! - [`dump`]: canonical one-line-per-message text dump.
@@ -59,6 +60,7 @@ pub mod mcap_write;
 pub mod meshes;
 pub mod msgs;
 pub mod robot_state;
+pub mod run_meta;
 pub mod scenario;
 pub mod schema;
 pub mod study_table;

@@ -362,9 +362,8 @@ pub fn compare_files(
     options: &CompareOptions,
 ) -> Result<CompareReport, ReplayError> {
     check_options(options)?;
-    let open = |p: &Path| LogReader::open(p).map_err(|e: LogError| ReplayError::Log(e.to_string()));
-    let mut ra = open(a)?;
-    let mut rb = open(b)?;
+    let mut ra = LogReader::open(a)?;
+    let mut rb = LogReader::open(b)?;
     compare_readers(a, &mut ra, b, &mut rb, options)
 }
 
@@ -701,7 +700,6 @@ impl<'o> Plan<'o> {
         sb: &Side<'_>,
         mb: &mut Messages<'_, R2>,
     ) -> Result<(), ReplayError> {
-        let log_err = |e: LogError| ReplayError::Log(e.to_string());
         let mut time = [0u64; 2];
         let mut done = [false, false];
         while !(done[0] && done[1]) {
@@ -715,7 +713,7 @@ impl<'o> Plan<'o> {
                 done[side] = true;
                 continue;
             };
-            let m = m.map_err(log_err)?;
+            let m = m?;
             time[side] = m.log_time;
             let (own, other) = if side == 0 { (sa, sb) } else { (sb, sa) };
             self.message(side, own, other, &m);

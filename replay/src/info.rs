@@ -9,6 +9,7 @@
 use crate::ReplayError;
 use graspcue_log::dump::format_time;
 use graspcue_log::mcap_read::{op, LogIndex, LogReader, MAGIC};
+use graspcue_log::LogError;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::io::{Read, Seek, SeekFrom};
@@ -92,10 +93,10 @@ pub struct Info {
 /// Reads `path` and describes it. Fails only when the file cannot be read. Only the scan of the
 /// file runs (no message is read twice): memory is bounded by one chunk, not the file.
 pub fn info(path: &Path) -> Result<Info, ReplayError> {
-    let reader = LogReader::open(path).map_err(|e| ReplayError::Log(e.to_string()))?;
+    let reader = LogReader::open(path)?;
     let compression = std::fs::File::open(path)
         .and_then(chunk_compressions_of)
-        .map_err(|e| ReplayError::Log(format!("{}: read: {e}", path.display())))?;
+        .map_err(|e| LogError::io(path, "read", e))?;
     Ok(info_of_index(path, reader.index(), &compression))
 }
 

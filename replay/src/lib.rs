@@ -22,21 +22,53 @@ pub mod info;
 pub mod rerun_export;
 pub mod verify;
 
-/// Errors of replay.
+use std::path::PathBuf;
+
+/// Errors of replay. Library errors are kept as sources (`#[from]`), so the chain names the
+/// cause; the text is what the CLI prints (each cause once, see `graspcue::api::chain_text`).
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
-    #[error("{0}")]
-    Log(String),
+    /// The log could not be read, or a message of it not decoded (the error names the file or
+    /// the topic).
+    #[error(transparent)]
+    Log(#[from] graspcue_log::LogError),
     #[error("{path}: missing {what}")]
-    Missing {
-        path: std::path::PathBuf,
-        what: String,
-    },
+    Missing { path: PathBuf, what: String },
+    /// A file that holds nothing MCAP.
+    #[error("{path}: not an MCAP log (no readable header, message or metadata)")]
+    NotMcap { path: PathBuf },
+    /// The scenario in the log's metadata does not load.
+    #[error("scenario in the log: {0}")]
+    LoggedScenario(#[from] graspcue_log::scenario::ScenarioError),
+    /// The logged scenario's cameras cannot capture.
+    #[error("scenario in the log: {0}")]
+    Camera(#[from] graspcue_model::camera::CameraError),
+    /// A grasp cannot be evaluated in the logged scenario.
+    #[error("scenario in the log: {0}")]
+    Scene(#[from] graspcue_model::scene::SceneError),
+    /// The logged scenario and run metadata do not fit together (a policy it has no parameters
+    /// for, an unknown policy id).
     #[error("scenario in the log: {0}")]
     Scenario(String),
-    /// The Rerun SDK failed (opening a sink, serializing, sending).
+    /// The Rerun SDK failed to open a sink, or to send.
     #[error("rerun: {0}")]
-    Rerun(String),
+    Rerun(#[from] rerun::RecordingStreamError),
+    /// The Rerun SDK could not save into this file.
+    #[error("rerun: {path}: {source}")]
+    RerunSave {
+        path: PathBuf,
+        #[source]
+        source: rerun::RecordingStreamError,
+    },
+    /// A Rerun chunk could not be built.
+    #[error("rerun: {0}")]
+    RerunChunk(#[from] rerun::log::ChunkError),
+    /// Rerun component data could not be serialized.
+    #[error("rerun: {0}")]
+    RerunSerialization(#[from] rerun::SerializationError),
+    /// The Rerun sink could not deliver everything.
+    #[error("rerun: {0}")]
+    RerunFlush(#[from] rerun::sink::SinkFlushError),
     /// A compare tolerance that is negative or not finite.
     #[error("tolerance {0} is not a finite number >= 0")]
     BadTolerance(f64),

@@ -83,6 +83,7 @@ use graspcue_log::msgs::{
     Cost, Cue, GraspCandidate, GraspRanking, JointState, Marker, MarkerArray, PointCloud2, Pose,
     RosMessage, TFMessage, TransformStamped, TrialEvent, WrenchStamped,
 };
+use graspcue_log::run_meta::{ScenarioMeta, METADATA_SCENARIO};
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{
@@ -212,10 +213,6 @@ pub enum Sink {
     Connect(String),
 }
 
-fn rr_err(e: impl std::fmt::Display) -> ReplayError {
-    ReplayError::Rerun(e.to_string())
-}
-
 /// Checks a `--connect` URL's scheme (`rerun://`, `rerun+http://`, `rerun+https://`).
 pub fn check_connect_url(url: &str) -> Result<(), String> {
     if ["rerun://", "rerun+http://", "rerun+https://"]
@@ -239,20 +236,22 @@ pub fn open_sink(sink: &Sink, name: &str) -> Result<RecordingStream, ReplayError
         Sink::Spawn => builder.spawn(),
         Sink::Connect(url) => builder.connect_grpc_opts(url.clone()),
     }
-    .map_err(|e| match sink {
-        Sink::Save(path) => ReplayError::Rerun(format!("{}: {e}", path.display())),
-        _ => rr_err(e),
+    .map_err(|source| match sink {
+        Sink::Save(path) => ReplayError::RerunSave {
+            path: path.clone(),
+            source,
+        },
+        _ => ReplayError::Rerun(source),
     })
 }
 
 /// Reads a log for export: fails when the file cannot be read or holds nothing MCAP.
 pub fn open_log(path: &Path) -> Result<LogContents, ReplayError> {
-    let log = read_file(path).map_err(|e| ReplayError::Log(e.to_string()))?;
+    let log = read_file(path)?;
     if log.profile.is_none() && log.messages.is_empty() && log.metadata.is_empty() {
-        return Err(ReplayError::Log(format!(
-            "{}: not an MCAP log (no readable header, message or metadata)",
-            path.display()
-        )));
+        return Err(ReplayError::NotMcap {
+            path: path.to_path_buf(),
+        });
     }
     Ok(log)
 }
@@ -281,7 +280,7 @@ pub fn export_to(
         .unwrap_or_else(|| "log".into());
     let rec = open_sink(sink, &name)?;
     let result = export_log(log_path, &log, &rec, opts).and_then(|summary| {
-        rec.flush_blocking().map_err(rr_err)?;
+        rec.flush_blocking()?;
         Ok(summary)
     });
     drop(rec);
@@ -362,8 +361,7 @@ impl Emitter {
         };
         let chunk = Chunk::builder(path)
             .with_archetype_auto_row(timepoint, arch)
-            .build()
-            .map_err(rr_err)?;
+            .build()?;
         self.rec.send_chunk(chunk);
         self.count(path, 1);
         Ok(())
@@ -388,9 +386,7 @@ impl Emitter {
         }
         let time =
             TimeColumn::new_duration_nanos(TIMELINE, times_nanos.iter().map(|&t| time_i64(t)));
-        self.rec
-            .send_columns(path, [time], columns)
-            .map_err(rr_err)?;
+        self.rec.send_columns(path, [time], columns)?;
         self.count(path, times_nanos.len());
         Ok(())
     }
@@ -1060,8 +1056,7 @@ impl Arm {
                             .iter()
                             .map(|o| [0.0, (sign * o / 2.0) as f32, 0.0]),
                     )
-                    .columns_of_unit_batches()
-                    .map_err(rr_err)?;
+                    .columns_of_unit_batches()?;
                 em.columns(&format!("{hand}/{name}"), &self.finger_times, columns)?;
             }
             self.finger_times.clear();
@@ -1285,8 +1280,7 @@ impl ScalarSeries {
         }
         for ((path, _), values) in self.paths.iter().zip(&mut self.values) {
             let columns = rerun::Scalars::new(values.drain(..).map(finite_or_nan))
-                .columns_of_unit_batches()
-                .map_err(rr_err)?;
+                .columns_of_unit_batches()?;
             em.columns(path, &self.times, columns)?;
         }
         self.times.clear();
@@ -1314,7 +1308,7 @@ pub struct Exporter {
     meshes: Option<DrawnMeshes>,
     geometry: String,
     skipped: BTreeMap<String, usize>,
-    scenario: Option<BTreeMap<String, String>>,
+    scenario: Option<ScenarioMeta>,
     first_time: Option<u64>,
     group_time: Option<u64>,
     group: Vec<Msg>,
@@ -1446,8 +1440,8 @@ impl Exporter {
 
     /// A metadata record of the log (`scenario` gives a grasp log its start configuration).
     pub fn metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) {
-        if name == "scenario" && self.scenario.is_none() {
-            self.scenario = Some(entries.clone());
+        if name == METADATA_SCENARIO && self.scenario.is_none() {
+            self.scenario = Some(ScenarioMeta::from_entries(entries));
         }
     }
 
@@ -1506,12 +1500,10 @@ impl Exporter {
         if self.opts.blueprint {
             let key = blueprint_key(&self.em.rows);
             if self.blueprint_sent.as_ref() != Some(&key) {
-                blueprint(&self.em.rows)
-                    .send(
-                        &self.em.rec,
-                        rerun::blueprint::BlueprintActivation::default(),
-                    )
-                    .map_err(rr_err)?;
+                blueprint(&self.em.rows).send(
+                    &self.em.rec,
+                    rerun::blueprint::BlueprintActivation::default(),
+                )?;
                 self.blueprint_sent = Some(key);
             }
         }
@@ -1522,8 +1514,7 @@ impl Exporter {
         if !self.wrench_times.is_empty() {
             let columns = rerun::Arrows3D::update_fields()
                 .with_vectors(std::mem::take(&mut self.wrench_vectors))
-                .columns_of_unit_batches()
-                .map_err(rr_err)?;
+                .columns_of_unit_batches()?;
             self.em
                 .columns(CUE_FORCE_PATH, &self.wrench_times, columns)?;
             self.wrench_times.clear();
@@ -1589,21 +1580,17 @@ impl Exporter {
     pub fn finish_delivered(
         self,
         timeout: std::time::Duration,
-    ) -> Result<(ExportSummary, Result<(), String>), ReplayError> {
+    ) -> Result<(ExportSummary, Result<(), rerun::sink::SinkFlushError>), ReplayError> {
         let rec = self.em.rec.clone();
         let summary = self.finish()?;
-        let delivered = rec.flush_with_timeout(timeout).map_err(|e| e.to_string());
+        let delivered = rec.flush_with_timeout(timeout);
         Ok((summary, delivered))
     }
 
     fn start_configuration(&self) -> Result<JointVector, String> {
         let meta = self.scenario.as_ref().ok_or("no scenario metadata")?;
-        let text = meta.get("text").ok_or("no scenario text")?;
-        let name = meta
-            .get("name")
-            .cloned()
-            .unwrap_or_else(|| "scenario.toml".into());
-        let scenario = Scenario::from_text(&self.log_path.join(name), text)
+        let text = meta.text.as_deref().ok_or("no scenario text")?;
+        let scenario = Scenario::from_text(&self.log_path.join(meta.file_name()), text)
             .map_err(|e| format!("scenario in the log: {e}"))?;
         Ok(scenario.q_start)
     }
@@ -2168,8 +2155,7 @@ fn log_transforms(
     let columns = rerun::Transform3D::new()
         .with_many_translation(isos.iter().map(|i| v3(&i.translation.vector)))
         .with_many_quaternion(isos.iter().map(|i| quat(&i.rotation)))
-        .columns_of_unit_batches()
-        .map_err(rr_err)?;
+        .columns_of_unit_batches()?;
     em.columns(path, times, columns)
 }
 

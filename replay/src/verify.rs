@@ -29,6 +29,7 @@ use graspcue_log::msgs::{
     Cost, Cue, Decoded, GraspCandidate as CandidateMsg, GraspRanking, JointState, PointCloud2,
     Pose, RosMessage, StringMsg, TFMessage,
 };
+use graspcue_log::run_meta::LogMeta;
 use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{MASTER_FRAME_PREFIX, OBJECT_FRAME_PREFIX, TARGET_FRAME};
@@ -187,40 +188,23 @@ fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
     (a.translation.vector - b.translation.vector).norm() + a.rotation.angle_to(&b.rotation)
 }
 
-fn scenario_of(path: &Path, log: &LogIndex) -> Result<(Scenario, u64), ReplayError> {
-    let meta = log
-        .metadata_named("scenario")
-        .ok_or_else(|| ReplayError::Missing {
-            path: path.to_path_buf(),
-            what: "metadata record \"scenario\"".into(),
-        })?;
-    let name = meta
-        .entries
-        .get("name")
-        .cloned()
-        .unwrap_or_else(|| "scenario.toml".into());
-    let text = meta
-        .entries
-        .get("text")
-        .ok_or_else(|| ReplayError::Missing {
-            path: path.to_path_buf(),
-            what: "scenario text".into(),
-        })?;
-    let scenario = Scenario::from_text(&path.join(&name), text)
-        .map_err(|e| ReplayError::Scenario(e.to_string()))?;
-    let seed = log
-        .metadata_named("graspcue")
-        .and_then(|m| m.entries.get("seed"))
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| ReplayError::Missing {
-            path: path.to_path_buf(),
-            what: "metadata graspcue.seed".into(),
-        })?;
+fn scenario_of(path: &Path, meta: &LogMeta) -> Result<(Scenario, u64), ReplayError> {
+    let missing = |what: &str| ReplayError::Missing {
+        path: path.to_path_buf(),
+        what: what.into(),
+    };
+    let sc = meta
+        .scenario
+        .as_ref()
+        .ok_or_else(|| missing("metadata record \"scenario\""))?;
+    let text = sc.text.as_ref().ok_or_else(|| missing("scenario text"))?;
+    let scenario = Scenario::from_text(&path.join(sc.file_name()), text)?;
+    let seed = meta
+        .run
+        .as_ref()
+        .and_then(|r| r.seed)
+        .ok_or_else(|| missing("metadata graspcue.seed"))?;
     Ok((scenario, seed))
-}
-
-fn log_err(e: graspcue_log::LogError) -> ReplayError {
-    ReplayError::Log(e.to_string())
 }
 
 /// A message decoded as `M`: the schema decode already done when it gave an `M` (our logs), else
@@ -253,26 +237,26 @@ struct Tick {
 
 /// Verify a grasp log.
 pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
-    let mut reader = LogReader::open(path).map_err(log_err)?;
+    let mut reader = LogReader::open(path)?;
     let index = reader.index().clone();
     let damage = if index.damage.is_empty() {
         String::new()
     } else {
         index.damage.to_string()
     };
-    if index.metadata_named("graspcue").is_none() && index.metadata_named("scenario").is_none() {
+    let meta = index.log_meta();
+    if meta.is_empty() {
         // Another recorder's log: check what can be checked without a scenario.
-        let log = reader.into_contents().map_err(log_err)?;
+        let log = reader.into_contents()?;
         return Ok(crate::foreign::verify_foreign(path, &log, damage));
     }
-    let (scenario, seed) =
-        scenario_of(path, &index).map_err(|e| match (&e, damage.is_empty()) {
-            (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
-                path: path.clone(),
-                what: format!("{what} (the file is damaged: {damage})"),
-            },
-            _ => e,
-        })?;
+    let (scenario, seed) = scenario_of(path, &meta).map_err(|e| match (&e, damage.is_empty()) {
+        (ReplayError::Missing { path, what }, false) => ReplayError::Missing {
+            path: path.clone(),
+            what: format!("{what} (the file is damaged: {damage})"),
+        },
+        _ => e,
+    })?;
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
 
@@ -297,8 +281,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         Some(scenario.scene.table.height_m),
         scenario.merge_voxel_m,
         &mut rng,
-    )
-    .map_err(|e| ReplayError::Scenario(e.to_string()));
+    );
     graspcue_model::panda::fk(&model, &mut data, &scenario.q_start);
     let world_from_hand = data
         .world_from(graspcue_model::panda::FrameId::Tcp)
@@ -308,10 +291,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let mut planned: Option<Vec<PlannedGrasp>> = None;
     // The primitive URDF, or the one with mesh visuals a recording asked for (run metadata
     // `urdf_meshes`, the meshes' URI prefix).
-    let expected_urdf = match index
-        .metadata_named(graspcue_log::mcap_write::METADATA_RUN)
-        .and_then(|m| m.entries.get("urdf_meshes"))
-    {
+    let expected_urdf = match meta.run.as_ref().and_then(|r| r.urdf_meshes.as_deref()) {
         Some(prefix) => graspcue_log::urdf::panda_urdf_with_meshes(&model, prefix),
         None => graspcue_log::urdf::panda_urdf(&model),
     };
@@ -324,7 +304,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         let header_topics = [urdf_t.name(), cloud_t.name(), ranking_t.name()];
         let mut stream = reader.messages_on(&header_topics);
         while let Some(m) = stream.next_message() {
-            let m = m.map_err(log_err)?;
+            let m = m?;
             let topic = index.topic(m.channel_id);
             if topic == topics::ROBOT_DESCRIPTION.name() {
                 if urdf_err.is_some() {
@@ -337,7 +317,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                             "the URDF differs from this model's".into()
                         });
                     }
-                    Err(e) => urdf_err = Some(log_err(e)),
+                    Err(e) => urdf_err = Some(e.into()),
                 }
             } else if topic == topics::CAMERA_POINTS.name() {
                 let Ok(fresh) = &fresh else { continue };
@@ -346,14 +326,11 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 }
                 let (pts, nrm) = match index
                     .decode_as::<PointCloud2>(&m)
-                    .map_err(log_err)
-                    .and_then(|m| {
-                        m.points_normals()
-                            .map_err(|e| ReplayError::Log(e.to_string()))
-                    }) {
+                    .and_then(|m| m.points_normals())
+                {
                     Ok(x) => x,
                     Err(e) => {
-                        cloud_err = Some(e);
+                        cloud_err = Some(e.into());
                         continue;
                     }
                 };
@@ -382,7 +359,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                 let m = match index.decode_as::<GraspRanking>(&m) {
                     Ok(m) => m,
                     Err(e) => {
-                        ranking_err = Some(log_err(e));
+                        ranking_err = Some(e.into());
                         continue;
                     }
                 };
@@ -411,15 +388,10 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     }
 
     // The cues of a trial log.
-    let run = index.metadata_named("graspcue");
-    let command = run
-        .and_then(|m| m.entries.get("command"))
-        .map(String::as_str);
+    let run = meta.run.as_ref();
+    let command = run.and_then(|r| r.command.as_deref());
     let mut cues = if matches!(command, Some("record" | "cues")) {
-        let policy = run
-            .and_then(|m| m.entries.get("policy"))
-            .cloned()
-            .unwrap_or_default();
+        let policy = run.and_then(|r| r.policy.clone()).unwrap_or_default();
         Some(crate::cues::CueChecker::new(
             &model,
             &scenario,
@@ -465,7 +437,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     {
         let mut stream = reader.messages();
         while let Some(m) = stream.next_message() {
-            let m = m.map_err(log_err)?;
+            let m = m?;
             if m.log_time != tick.time {
                 let t = std::mem::take(&mut tick);
                 ctx.finish_tick(t, &mut master_last, &mut tf, &mut tf_err, cues.as_mut());
@@ -504,7 +476,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                     d => Err(d),
                 }) {
                     Ok(x) => tick.tf.push(x),
-                    Err(e) => tf_err = Some(log_err(e)),
+                    Err(e) => tf_err = Some(e.into()),
                 }
             } else if topic == cue_topic {
                 if let Ok(c) = typed::<Cue>(&index, &m, &mut decoded, |d| match d {
@@ -768,8 +740,7 @@ fn check_ranking(
             Some(task) if task.object == obj => {
                 let e = scenario
                     .evaluate_grasp(model, data, &com_from_grasp, c.opening_m)
-                    .expect("the task exists in this arm")
-                    .map_err(|e| ReplayError::Scenario(e.to_string()))?;
+                    .expect("the task exists in this arm")?;
                 // Every candidate's H, reachable or not: on an unreachable path it sums
                 // the best-effort IK solutions, which are just as reproducible.
                 chk.cost_h.compare(

@@ -609,6 +609,11 @@ impl LogIndex {
         self.metadata.iter().find(|m| m.name == name)
     }
 
+    /// The run and scenario metadata records, typed.
+    pub fn log_meta(&self) -> crate::run_meta::LogMeta {
+        crate::run_meta::LogMeta::from_records(&self.metadata)
+    }
+
     /// Decodes one message by its schema name.
     pub fn decode(&self, m: &MessageRef<'_>) -> Result<Decoded> {
         decode_with(&self.schemas, &self.channels, m.channel_id, m.data)
@@ -674,6 +679,11 @@ impl LogContents {
     /// The first metadata record named `name`.
     pub fn metadata_named(&self, name: &str) -> Option<&MetadataRecord> {
         self.metadata.iter().find(|m| m.name == name)
+    }
+
+    /// The run and scenario metadata records, typed.
+    pub fn log_meta(&self) -> crate::run_meta::LogMeta {
+        crate::run_meta::LogMeta::from_records(&self.metadata)
     }
 
     /// Decodes one message by its schema name.
