@@ -91,16 +91,20 @@ fn golden_trial(file: &str, scenario: &str, policy: &str, seed: &str) -> String 
     same_dump(&dump(&path), &dump(&again));
     let mut v: serde_json::Value = serde_json::from_str(&report).unwrap();
     // What the recorder reported equals what analysis reads back from the log's events.
-    let read = graspcue_analyze::trials::summarize(std::path::Path::new(&path)).unwrap();
-    assert_eq!(read.outcome, v["outcome"].as_str().unwrap());
+    let read = graspcue_analyze::trial_data::TrialData::read(std::path::Path::new(&path)).unwrap();
+    assert!(read.is_trial(), "{path}: not read as a trial log");
+    assert_eq!(read.outcome(), Some(v["outcome"].as_str().unwrap()));
     assert_eq!(read.policy, policy);
     assert_eq!(read.seed.to_string(), seed);
-    assert_eq!(read.retargets as u64, v["retargets"].as_u64().unwrap());
-    match (read.time_to_grasp_secs, v["time_to_grasp_secs"].as_f64()) {
+    assert_eq!(read.retargets() as u64, v["retargets"].as_u64().unwrap());
+    match (
+        read.grasp().map(|(t, _)| t),
+        v["time_to_grasp_secs"].as_f64(),
+    ) {
         (Some(a), Some(b)) => assert!((a - b).abs() < 1e-9, "{a} vs {b}"),
         (a, b) => assert_eq!(a, b),
     }
-    assert_eq!(read.collision.is_some(), !v["collision"].is_null());
+    assert_eq!(read.collision().is_some(), !v["collision"].is_null());
     // The report without the log's path (which differs).
     v["log"] = serde_json::Value::Null;
     serde_json::to_string_pretty(&v).unwrap()

@@ -8,16 +8,12 @@
 //! - [`claims`]: each claim of the seeds (`SPEC.md`) against the simulated result.
 //! - [`report`]: `graspcue analyze`: all of the above into a directory with `report.md` and a
 //!   self-contained `report.html`.
-//! - [`grasp_pool`], [`trials`]: the grasp pool's per-class table and the event summaries
-//!   `record` reports are checked against.
 
 pub mod claims;
 pub mod figures;
-pub mod grasp_pool;
 pub mod report;
 pub mod tables;
 pub mod trial_data;
-pub mod trials;
 
 use std::path::{Path, PathBuf};
 

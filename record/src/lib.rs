@@ -1,12 +1,12 @@
 //! graspcue record: the world in motion.
 //!
-//! Today: [`grasps`], the grasp-planning pipeline of a scenario (cameras → LoCoMo teleop pool →
-//! post-grasp cost, class and ground truth of every candidate).
-//!
-//! [`trial`]: one trial of the teleop loop at the scenario's `dt` (the laws are in
-//! `graspcue_model::teleop`), logged through `graspcue-log`. [`study`]: scenarios × policies
-//! × repetitions in parallel (rayon), shardable, byte-identical whatever the thread count.
-//! [`offline`]: a policy's cues along a motion recorded elsewhere (`graspcue cues`).
+//! - [`grasps`]: the grasp-planning pipeline of a scenario (cameras → LoCoMo teleop pool →
+//!   post-grasp cost, class and ground truth of every candidate, re-ranking).
+//! - [`trial`]: one trial of the teleop loop at the scenario's `dt` (the laws are in
+//!   `graspcue_model::teleop`), logged through `graspcue-log`.
+//! - [`study`]: scenarios × policies × repetitions in parallel (rayon), shardable,
+//!   byte-identical whatever the thread count.
+//! - [`offline`]: a policy's cues along a motion recorded elsewhere (`graspcue cues`).
 //!
 //! Invariant: sim time is the only clock; one seeded RNG is passed explicitly.
 
