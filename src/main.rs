@@ -1,27 +1,16 @@
-//! The `graspcue` command line: argument parsing, dispatch and exit codes only.
+//! The `graspcue` command line: argument parsing, dispatch and exit codes only; each command's
+//! body is a module of [`cmd`].
 //!
 //! Exit codes: 0 ok, 1 error, 2 usage (bad arguments or input values), 3 checks failed.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use graspcue::api::{self, ApiError};
-use graspcue_log::cost_report;
-use graspcue_log::grasp_log::write_grasp_log;
-use graspcue_log::scenario::Scenario;
-use graspcue_model::panda::{JointVector, NQ};
-use graspcue_record::grasps::plan_grasps;
-use nalgebra::Isometry3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-mod compare_cmd;
-mod cues_cmd;
-mod demo;
+mod cmd;
 mod progress;
-mod rerun_cmd;
 mod viz;
 
 #[derive(Parser)]
@@ -146,7 +135,7 @@ enum Command {
     },
     /// A policy's cues along a motion recorded elsewhere (a real Panda's rosbag2, a trial log),
     /// written as a trial log for analyze, rerun and verify.
-    Cues(cues_cmd::CuesArgs),
+    Cues(cmd::cues::CuesArgs),
     /// Run a study (scenarios × policies × repetitions) in parallel, one MCAP per trial and a
     /// summary table `trials.csv`.
     Study {
@@ -194,18 +183,18 @@ enum Command {
         scenarios: PathBuf,
     },
     /// Compare two logs message by message (exit 3 if they differ beyond the tolerance).
-    Compare(compare_cmd::CompareArgs),
+    Compare(cmd::compare::CompareArgs),
     /// Describe a log: topics, counts, rates, metadata, attachments, chunks, damage.
-    Info(compare_cmd::InfoArgs),
+    Info(cmd::info::InfoArgs),
     /// Re-record the golden logs from their own metadata and compare (`check`) or overwrite
     /// them (`update`).
     Golden {
         #[command(subcommand)]
-        command: compare_cmd::GoldenCommand,
+        command: cmd::golden::GoldenCommand,
     },
     /// Export a log to Rerun: an .rrd file (--save), a spawned viewer (--spawn) or a running
     /// one (--connect); prints the entities and their rows.
-    Rerun(rerun_cmd::RerunArgs),
+    Rerun(cmd::rerun::RerunArgs),
 }
 
 /// A usage error: bad argument values (exit code 2).
@@ -232,101 +221,6 @@ impl std::fmt::Display for ChecksFailed {
 
 impl std::error::Error for ChecksFailed {}
 
-fn parse_joints(flag: &str, text: &str) -> Result<JointVector, UsageError> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != NQ {
-        return Err(UsageError(format!(
-            "--{flag}: expected {NQ} comma-separated numbers, got {}",
-            parts.len()
-        )));
-    }
-    let mut v = JointVector::zeros();
-    for (i, p) in parts.iter().enumerate() {
-        let x: f64 = p.parse().map_err(|_| {
-            UsageError(format!("--{flag}: value {} ({p:?}) is not a number", i + 1))
-        })?;
-        if !x.is_finite() {
-            return Err(UsageError(format!(
-                "--{flag}: value {} ({p}) is not finite",
-                i + 1
-            )));
-        }
-        v[i] = x;
-    }
-    Ok(v)
-}
-
-/// `--grasp`: seven comma-separated finite numbers, then [`api::grasp_pose`].
-fn parse_grasp(text: &str) -> Result<Isometry3<f64>> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != 7 {
-        return Err(UsageError(format!(
-            "--grasp: expected 7 comma-separated numbers x,y,z,qx,qy,qz,qw, got {}",
-            parts.len()
-        ))
-        .into());
-    }
-    let mut v = [0.0; 7];
-    for (i, p) in parts.iter().enumerate() {
-        v[i] = p
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| {
-                UsageError(format!(
-                    "--grasp: value {} ({p:?}) is not a finite number",
-                    i + 1
-                ))
-            })?;
-    }
-    Ok(api::grasp_pose(&v)?)
-}
-
-fn cost(
-    scenario_path: &Path,
-    grasp: &str,
-    object: Option<&str>,
-    opening: f64,
-    json: bool,
-) -> Result<()> {
-    let com_from_grasp = parse_grasp(grasp)?;
-    let report = api::cost(scenario_path, &com_from_grasp, object, opening)?;
-    if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print!("{}", cost_report::cost_text(&report));
-    }
-    Ok(())
-}
-
-fn grasps(
-    scenario_path: &Path,
-    json: bool,
-    top: Option<usize>,
-    out: Option<&Path>,
-    seed: Option<u64>,
-) -> Result<()> {
-    let scenario = Scenario::load(scenario_path)?;
-    let seed = seed.unwrap_or(scenario.seed);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    // Wall-clock time of the generation, reported to the user; the pipeline itself has no clock.
-    let started = std::time::Instant::now();
-    let plan = plan_grasps(&scenario, &mut rng)?;
-    let generation_secs = started.elapsed().as_secs_f64();
-    let report = plan.report(&scenario, generation_secs);
-    if json {
-        println!("{}", serde_json::to_string_pretty(&report.to_json(top))?);
-    } else {
-        print!("{}", report.to_text(top));
-    }
-    if let Some(path) = out {
-        let input = plan.log_input(&scenario, scenario_path, seed, generation_secs)?;
-        write_grasp_log(path, &input)?;
-        eprintln!("wrote {}", path.display());
-    }
-    Ok(())
-}
-
 /// The process was interrupted (Ctrl-C) after finishing its files (exit code 130).
 #[derive(Debug)]
 pub(crate) struct Interrupted(pub(crate) String);
@@ -352,291 +246,29 @@ pub(crate) fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
     })
 }
 
-fn record(
-    scenario_path: &Path,
-    policy: &str,
-    seed: Option<u64>,
-    out: Option<PathBuf>,
-    json: bool,
-    viz: &viz::RecordViz,
-) -> Result<()> {
-    let (recorded, live) = viz::record(
-        scenario_path,
-        policy,
-        seed,
-        out.as_deref(),
-        interrupt_flag(),
-        viz,
-    )?;
-    if json {
-        println!("{}", recorded.report.to_json());
-        eprint!("{}", live.unwrap_or_default());
-    } else {
-        print!("{}", recorded.report.to_text());
-        print!("{}", live.unwrap_or_default());
-    }
-    match recorded.interrupted {
-        Some(e) => Err(e.into()),
-        None => Ok(()),
-    }
-}
-
-/// A scenario argument: a path, or the name of a shipped scenario.
-fn scenario_arg(arg: &str) -> PathBuf {
-    let p = PathBuf::from(arg);
-    if p.exists() || p.extension().is_some() || arg.contains('/') {
-        return p;
-    }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/scenarios"))
-        .join(format!("{arg}.toml"))
-}
-
-fn parse_policies(s: &str) -> Result<Vec<graspcue_model::teleop::cue::PolicyId>> {
-    use graspcue_model::teleop::cue::{Policy, PolicyId};
-    if s.trim() == "all" {
-        return Ok(PolicyId::ALL.to_vec());
-    }
-    let mut out = Vec::new();
-    for part in s.split(',') {
-        let id: PolicyId =
-            part.parse()
-                .map_err(|e: graspcue_model::teleop::cue::UnknownPolicy| {
-                    UsageError(format!("--policies: {e}"))
-                })?;
-        if Policy::with_defaults(id).is_none() {
-            return Err(UsageError(format!("--policies: {id} is not available yet")).into());
-        }
-        if !out.contains(&id) {
-            out.push(id);
-        }
-    }
-    Ok(out)
-}
-
-fn parse_shard(s: Option<&str>) -> Result<graspcue_record::study::Shard> {
-    let Some(s) = s else {
-        return Ok(graspcue_record::study::Shard::WHOLE);
-    };
-    let bad = || UsageError(format!("--shard {s:?}: expected K/N with 1 <= K <= N"));
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let k: usize = k.trim().parse().map_err(|_| bad())?;
-    let n: usize = n.trim().parse().map_err(|_| bad())?;
-    if k == 0 || n == 0 || k > n {
-        return Err(bad().into());
-    }
-    Ok(graspcue_record::study::Shard { k, n })
-}
-
-fn study(
-    scenario_args: &[String],
-    policies: &str,
-    reps: u32,
-    seed0: u64,
-    jobs: usize,
-    shard: Option<&str>,
-    out: &Path,
-) -> Result<()> {
-    use graspcue_record::study::{interrupted, run_study, trial_list, StudyRecord};
-    let policies = parse_policies(policies)?;
-    let shard = parse_shard(shard)?;
-    if reps == 0 {
-        return Err(UsageError("--reps must be at least 1".into()).into());
-    }
-    let mut scenarios = Vec::new();
-    for a in scenario_args {
-        let path = scenario_arg(a);
-        scenarios.push((Scenario::load(&path)?, path));
-    }
-    let trials: Vec<_> = trial_list(scenarios.len(), &policies, reps, seed0)
-        .into_iter()
-        .filter(|t| shard.contains(t.index))
-        .collect();
-    let stop = interrupt_flag();
-    let bar = progress::bar(trials.len() as u64, "trials");
-    let counts = std::sync::Mutex::new(std::collections::BTreeMap::<&'static str, usize>::new());
-    let on_done = |r: &StudyRecord| {
-        let mut c = counts.lock().unwrap_or_else(|e| e.into_inner());
-        *c.entry(r.result.outcome.as_str()).or_default() += 1;
-        bar.set_message(
-            c.iter()
-                .map(|(k, v)| format!("{k} {v}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-        );
-        bar.inc(1);
-    };
-    let records = run_study(&scenarios, &trials, out, jobs, stop, &on_done)?;
-    bar.finish();
-    let reports: Vec<_> = records
-        .iter()
-        .map(|r| {
-            let (scenario, _) = &scenarios[r.trial.scenario];
-            let policy = scenario
-                .trial
-                .policy(r.trial.policy)
-                .expect("the policies were checked");
-            r.result.report(scenario, &policy, r.trial.seed, &r.log)
-        })
-        .collect();
-    let table = if shard == graspcue_record::study::Shard::WHOLE {
-        out.join("trials.csv")
-    } else {
-        out.join(format!("trials-shard-{}-of-{}.csv", shard.k, shard.n))
-    };
-    std::fs::write(&table, graspcue_log::study_table::trials_csv(&reports))
-        .with_context(|| format!("writing {}", table.display()))?;
-    let counts = counts.into_inner().unwrap_or_else(|e| e.into_inner());
-    println!(
-        "{} of {} trials ran ({}); logs in {}, summary {}",
-        records.len(),
-        trials.len(),
-        counts
-            .iter()
-            .map(|(k, v)| format!("{k} {v}"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        out.display(),
-        table.display()
-    );
-    if interrupted(&records, trials.len()) {
-        return Err(Interrupted(format!(
-            "study interrupted: {} of {} trials ran; their logs and {} are finished",
-            records.len(),
-            trials.len(),
-            table.display()
-        ))
-        .into());
-    }
-    Ok(())
-}
-
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Robot { q, qd, qdd, json } => {
-            let q = parse_joints("q", &q)?;
-            let qd = qd
-                .map(|s| parse_joints("qd", &s))
-                .transpose()?
-                .unwrap_or_default();
-            let qdd = qdd
-                .map(|s| parse_joints("qdd", &s))
-                .transpose()?
-                .unwrap_or_default();
-            let out = api::robot(&q, &qd, &qdd);
-            for w in &out.warnings {
-                eprintln!("warning: {w}");
-            }
-            if json {
-                println!("{}", out.state.to_json());
-            } else {
-                print!("{}", out.state.to_text());
-            }
-            Ok(())
+            cmd::robot::run(&q, qd.as_deref(), qdd.as_deref(), json)
         }
-        Command::Urdf { out, check, meshes } => {
-            let text = viz::urdf_text(meshes.as_deref())?;
-            match (out, check) {
-                (Some(path), true) => {
-                    let existing = std::fs::read_to_string(&path)
-                        .with_context(|| format!("reading {}", path.display()))?;
-                    if existing != text {
-                        return Err(ChecksFailed(format!(
-                            "{} differs from the generated URDF; run `graspcue urdf --out {}`",
-                            path.display(),
-                            path.display()
-                        ))
-                        .into());
-                    }
-                    println!("{} is up to date", path.display());
-                    Ok(())
-                }
-                (None, true) => Err(UsageError("--check needs --out PATH".into()).into()),
-                (Some(path), false) => std::fs::write(&path, text)
-                    .with_context(|| format!("writing {}", path.display())),
-                (None, false) => {
-                    print!("{text}");
-                    Ok(())
-                }
-            }
-        }
+        Command::Urdf { out, check, meshes } => cmd::urdf::run(out, check, meshes.as_deref()),
         Command::Cost {
             scenario,
             grasp,
             object,
             opening,
             json,
-        } => cost(&scenario, &grasp, object.as_deref(), opening, json),
+        } => cmd::cost::run(&scenario, &grasp, object.as_deref(), opening, json),
         Command::Grasps {
             scenario,
             json,
             top,
             out,
             seed,
-        } => grasps(&scenario, json, top, out.as_deref(), seed),
-        Command::Dump { file } => {
-            let stdout = std::io::stdout();
-            let mut lock = std::io::BufWriter::new(stdout.lock());
-            let damage = graspcue_log::dump::dump(file.as_path(), &mut lock)?;
-            lock.flush()?;
-            if !damage.is_empty() {
-                eprintln!("{}: damaged: {damage}", file.display());
-                return Err(ChecksFailed(format!("{} is damaged", file.display())).into());
-            }
-            Ok(())
-        }
-        Command::Recover { input, output } => {
-            let damage = graspcue_log::mcap_read::recover(&input, &output)?;
-            if damage.is_empty() {
-                println!(
-                    "{}: no damage; {} is a clean copy",
-                    input.display(),
-                    output.display()
-                );
-            } else {
-                println!(
-                    "{}: recovered into {}; {damage}",
-                    input.display(),
-                    output.display()
-                );
-            }
-            Ok(())
-        }
-        Command::Verify { files, json } => {
-            // A directory stands for its logs (and its sub-directories', as for analyze).
-            let files = if files.iter().any(|f| f.is_dir()) {
-                graspcue_analyze::report::collect_logs(&files)?
-            } else {
-                files
-            };
-            let mut failed = Vec::new();
-            let mut reports = Vec::new();
-            let bar = progress::bar(files.len() as u64, "logs verified");
-            for f in &files {
-                bar.set_message(f.display().to_string());
-                let report = api::verify(f)?;
-                if json {
-                    reports.push(report.to_json());
-                } else {
-                    bar.suspend(|| print!("{}", report.to_text()));
-                }
-                if !report.passed() {
-                    failed.push(f.display().to_string());
-                }
-                bar.inc(1);
-            }
-            bar.finish_and_clear();
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&serde_json::Value::Array(reports))?
-                );
-            }
-            if failed.is_empty() {
-                Ok(())
-            } else {
-                Err(api::verification_failed(&failed).into())
-            }
-        }
+        } => cmd::grasps::run(&scenario, json, top, out.as_deref(), seed),
+        Command::Dump { file } => cmd::dump::run(&file),
+        Command::Recover { input, output } => cmd::recover::run(&input, &output),
+        Command::Verify { files, json } => cmd::verify::run(files, json),
         Command::Record {
             scenario,
             policy,
@@ -644,8 +276,8 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
             viz,
-        } => record(&scenario, &policy, seed, out, json, &viz),
-        Command::Cues(args) => cues_cmd::run(args),
+        } => cmd::record::run(&scenario, &policy, seed, out, json, &viz),
+        Command::Cues(args) => cmd::cues::run(args),
         Command::Study {
             scenarios,
             policies,
@@ -654,7 +286,7 @@ fn run(cli: Cli) -> Result<()> {
             jobs,
             shard,
             out,
-        } => study(
+        } => cmd::study::run(
             &scenarios,
             &policies,
             reps,
@@ -667,53 +299,13 @@ fn run(cli: Cli) -> Result<()> {
             inputs,
             out,
             ticks_csv,
-        } => {
-            let files = graspcue_analyze::report::collect_logs(&inputs)?;
-            let bar = progress::bar(files.len() as u64, "logs read");
-            let a = graspcue_analyze::report::analyze_files(
-                &files,
-                &out,
-                &graspcue_analyze::report::Options { ticks_csv },
-                &|| bar.inc(1),
-            );
-            bar.finish_and_clear();
-            let a = a?;
-            print!("{}", analysis_text(&a));
-            Ok(())
-        }
-        Command::Demo { out, scenarios } => demo::run(&out, &scenarios),
-        Command::Compare(args) => compare_cmd::compare(args),
-        Command::Info(args) => compare_cmd::info(args),
-        Command::Golden { command } => compare_cmd::golden(command),
-        Command::Rerun(args) => rerun_cmd::run(args),
+        } => cmd::analyze::run(&inputs, &out, ticks_csv),
+        Command::Demo { out, scenarios } => cmd::demo::run(&out, &scenarios),
+        Command::Compare(args) => cmd::compare::run(args),
+        Command::Info(args) => cmd::info::run(args),
+        Command::Golden { command } => cmd::golden::run(command),
+        Command::Rerun(args) => cmd::rerun::run(args),
     }
-}
-
-/// What `analyze` wrote, one line each (the demo prints the same).
-pub(crate) fn analysis_text(a: &graspcue_analyze::report::Analysis) -> String {
-    let mut s = format!(
-        "analyzed {} trial logs and {} grasp logs into {}\n",
-        a.trial_logs,
-        a.grasp_logs,
-        a.out.display()
-    );
-    for (f, why) in &a.skipped {
-        s.push_str(&format!("skipped {}: {why}\n", f.display()));
-    }
-    for c in &a.claims {
-        s.push_str(&format!(
-            "claim ({}): {} -> {}\n",
-            c.source, c.claim, c.verdict
-        ));
-    }
-    s.push_str(&format!(
-        "tables: {}\nfigures: {}\nreport: {} and {}\n",
-        a.tables.len(),
-        a.figures.len() * 2,
-        a.report_md.display(),
-        a.report_html.display()
-    ));
-    s
 }
 
 /// An error and its causes, each said once ([`api::chain_text`]).

@@ -1,56 +1,15 @@
-//! `compare`, `info` and `golden check|update`: argument handling and output only; the work is
-//! in `graspcue_replay::{compare, info}` and, for re-recording a golden log, the same library
-//! calls as the `record` and `grasps` subcommands.
+//! `graspcue golden check|update`: the golden logs re-recorded from their own metadata (the
+//! same library calls as the `record` and `grasps` subcommands) and compared exactly
+//! (`graspcue_replay::compare`), or overwritten.
 
-use crate::{interrupt_flag, ChecksFailed, Interrupted, UsageError};
+use super::emit;
+use crate::{interrupt_flag, ChecksFailed, Interrupted};
 use anyhow::{anyhow, Context, Result};
 use graspcue_log::mcap_read::{read_file, LogContents};
 use graspcue_log::scenario::Scenario;
-use graspcue_replay::compare::{compare_files, differences_text, CompareOptions, CompareReport};
-use graspcue_replay::ReplayError;
+use graspcue_replay::compare::{differences_text, CompareOptions, CompareReport};
 use rand::SeedableRng;
-use std::collections::BTreeSet;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Writes `text` to standard output; a reader that went away (`| head`) is not an error.
-fn emit(text: &str) -> Result<()> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(e).context("writing to standard output")
-        }
-        _ => Ok(()),
-    }
-}
-
-/// `graspcue compare A B`.
-#[derive(clap::Args)]
-pub(crate) struct CompareArgs {
-    /// The first log.
-    a: PathBuf,
-    /// The second log.
-    b: PathBuf,
-    /// Absolute tolerance of float fields (0: exact).
-    #[arg(long, default_value_t = 0.0)]
-    tolerance: f64,
-    /// Compare only these topics, comma-separated (metadata and attachments are then skipped).
-    #[arg(long, value_delimiter = ',')]
-    topics: Option<Vec<String>>,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
-
-/// `graspcue info LOG`.
-#[derive(clap::Args)]
-pub(crate) struct InfoArgs {
-    /// The log (any MCAP file).
-    file: PathBuf,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
 
 /// `graspcue golden check|update [DIR]`.
 #[derive(clap::Subcommand)]
@@ -70,75 +29,7 @@ pub(crate) enum GoldenCommand {
     },
 }
 
-/// Compare errors that are the user's input (exit 2); the others stay as they are.
-fn replay_err(e: ReplayError) -> anyhow::Error {
-    match e {
-        ReplayError::BadTolerance(_) | ReplayError::BadTopicFilter(_) => {
-            UsageError(e.to_string()).into()
-        }
-        e => e.into(),
-    }
-}
-
-pub(crate) fn compare(args: CompareArgs) -> Result<()> {
-    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        return Err(UsageError(format!(
-            "--tolerance: {} is not a finite number >= 0",
-            args.tolerance
-        ))
-        .into());
-    }
-    let topics = match args.topics {
-        Some(t) => {
-            let set: BTreeSet<String> = t.into_iter().map(|s| s.trim().to_owned()).collect();
-            if set.is_empty() || set.iter().any(String::is_empty) {
-                return Err(UsageError("--topics: empty topic name".into()).into());
-            }
-            Some(set)
-        }
-        None => None,
-    };
-    let options = CompareOptions {
-        tolerance: args.tolerance,
-        topics,
-        ..CompareOptions::default()
-    };
-    let report = compare_files(&args.a, &args.b, &options).map_err(replay_err)?;
-    if args.json {
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&report.to_json())?
-        ))?;
-    } else {
-        emit(&report.to_text())?;
-    }
-    if report.equal() {
-        Ok(())
-    } else {
-        Err(ChecksFailed(format!(
-            "{} and {} differ: {}",
-            args.a.display(),
-            args.b.display(),
-            differences_text(report.difference_count)
-        ))
-        .into())
-    }
-}
-
-pub(crate) fn info(args: InfoArgs) -> Result<()> {
-    let info = graspcue::api::info(&args.file)?;
-    if args.json {
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&info.to_json())?
-        ))?;
-    } else {
-        emit(&info.to_text())?;
-    }
-    Ok(())
-}
-
-pub(crate) fn golden(cmd: GoldenCommand) -> Result<()> {
+pub(crate) fn run(cmd: GoldenCommand) -> Result<()> {
     match cmd {
         GoldenCommand::Check { dir } => golden_check(&dir),
         GoldenCommand::Update { dir } => golden_update(&dir),

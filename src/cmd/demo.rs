@@ -121,7 +121,7 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         &out.join("report"),
         &graspcue_analyze::report::Options::default(),
     )?;
-    print!("{}", crate::analysis_text(&analysis));
+    print!("{}", super::analyze::analysis_text(&analysis));
     // A Rerun recording of one trial: Task II with HG-2, the first seed (else the first trial).
     let shown = trial_logs
         .iter()
