@@ -25,7 +25,7 @@ pub enum AnalyzeError {
     Log {
         path: PathBuf,
         #[source]
-        source: graspcue_log::LogError,
+        source: Box<graspcue_log::LogError>,
     },
     /// The scenario in a log's metadata does not load.
     #[error("{path}: the logged scenario: {source}")]
@@ -39,13 +39,13 @@ pub enum AnalyzeError {
     Missing(String),
     /// A table could not be built.
     #[error("table: {0}")]
-    Table(#[from] polars::prelude::PolarsError),
+    Table(#[source] Box<polars::prelude::PolarsError>),
     /// A table could not be written into this file.
     #[error("table: {path}: {source}")]
     TableFile {
         path: PathBuf,
         #[source]
-        source: polars::prelude::PolarsError,
+        source: Box<polars::prelude::PolarsError>,
     },
     /// A figure could not be drawn.
     #[error("figure {path}: {problem}")]
@@ -57,6 +57,13 @@ pub enum AnalyzeError {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// Polars' errors are large: kept boxed, so a `Result<_, AnalyzeError>` stays small.
+impl From<polars::prelude::PolarsError> for AnalyzeError {
+    fn from(e: polars::prelude::PolarsError) -> AnalyzeError {
+        AnalyzeError::Table(Box::new(e))
+    }
 }
 
 impl AnalyzeError {

@@ -526,7 +526,7 @@ pub fn write_csv(df: &mut DataFrame, path: &Path) -> Result<(), AnalyzeError> {
         .finish(df)
         .map_err(|source| AnalyzeError::TableFile {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         })
 }
 
@@ -538,7 +538,7 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), AnalyzeError
         .map(|_| ())
         .map_err(|source| AnalyzeError::TableFile {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         })
 }
 

@@ -188,7 +188,7 @@ impl TrialData {
     pub fn read(path: &Path) -> Result<TrialData, AnalyzeError> {
         let log = read_file(path).map_err(|source| AnalyzeError::Log {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         })?;
         Self::from_contents(path, &log)
     }

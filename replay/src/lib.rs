@@ -24,14 +24,15 @@ pub mod verify;
 
 use std::path::PathBuf;
 
-/// Errors of replay. Library errors are kept as sources (`#[from]`), so the chain names the
-/// cause; the text is what the CLI prints (each cause once, see `graspcue::api::chain_text`).
+/// Errors of replay. Library errors are kept as sources (`#[from]`, or boxed with a `From`
+/// below where they are large), so the chain names the cause; the text is what the CLI prints
+/// (each cause once, see `graspcue::api::chain_text`).
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// The log could not be read, or a message of it not decoded (the error names the file or
     /// the topic).
     #[error(transparent)]
-    Log(#[from] graspcue_log::LogError),
+    Log(Box<graspcue_log::LogError>),
     #[error("{path}: missing {what}")]
     Missing { path: PathBuf, what: String },
     /// A file that holds nothing MCAP.
@@ -52,20 +53,20 @@ pub enum ReplayError {
     Scenario(String),
     /// The Rerun SDK failed to open a sink, or to send.
     #[error("rerun: {0}")]
-    Rerun(#[from] rerun::RecordingStreamError),
+    Rerun(#[source] Box<rerun::RecordingStreamError>),
     /// The Rerun SDK could not save into this file.
     #[error("rerun: {path}: {source}")]
     RerunSave {
         path: PathBuf,
         #[source]
-        source: rerun::RecordingStreamError,
+        source: Box<rerun::RecordingStreamError>,
     },
     /// A Rerun chunk could not be built.
     #[error("rerun: {0}")]
-    RerunChunk(#[from] rerun::log::ChunkError),
+    RerunChunk(#[source] Box<rerun::log::ChunkError>),
     /// Rerun component data could not be serialized.
     #[error("rerun: {0}")]
-    RerunSerialization(#[from] rerun::SerializationError),
+    RerunSerialization(#[source] Box<rerun::SerializationError>),
     /// The Rerun sink could not deliver everything.
     #[error("rerun: {0}")]
     RerunFlush(#[from] rerun::sink::SinkFlushError),
@@ -75,4 +76,23 @@ pub enum ReplayError {
     /// A compare topic filter naming no topic of either log, or an empty name.
     #[error("topic filter: {0}")]
     BadTopicFilter(String),
+}
+
+/// `From` for the library errors [`ReplayError`] keeps boxed (they are large, and a
+/// `Result<_, ReplayError>` is returned on every message).
+macro_rules! from_boxed {
+    ($($source:ty => $variant:ident),* $(,)?) => {$(
+        impl From<$source> for ReplayError {
+            fn from(e: $source) -> ReplayError {
+                ReplayError::$variant(Box::new(e))
+            }
+        }
+    )*};
+}
+
+from_boxed! {
+    graspcue_log::LogError => Log,
+    rerun::RecordingStreamError => Rerun,
+    rerun::log::ChunkError => RerunChunk,
+    rerun::SerializationError => RerunSerialization,
 }

@@ -239,9 +239,9 @@ pub fn open_sink(sink: &Sink, name: &str) -> Result<RecordingStream, ReplayError
     .map_err(|source| match sink {
         Sink::Save(path) => ReplayError::RerunSave {
             path: path.clone(),
-            source,
+            source: Box::new(source),
         },
-        _ => ReplayError::Rerun(source),
+        _ => ReplayError::from(source),
     })
 }
 

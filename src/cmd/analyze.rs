@@ -9,7 +9,7 @@ pub(crate) fn run(inputs: &[PathBuf], out: &Path, ticks_csv: bool) -> Result<()>
     let bar = progress::bar(files.len() as u64, "logs read");
     let a = graspcue_analyze::report::analyze_files(
         &files,
-        &out,
+        out,
         &graspcue_analyze::report::Options { ticks_csv },
         &|| bar.inc(1),
     );
