@@ -8,31 +8,45 @@
 //! - [`claims`]: each claim of the seeds (`SPEC.md`) against the simulated result.
 //! - [`report`]: `graspcue analyze`: all of the above into a directory with `report.md` and a
 //!   self-contained `report.html`.
-//! - [`grasp_pool`], [`trials`]: the grasp pool's per-class table and the event summaries
-//!   `record` reports are checked against.
 
 pub mod claims;
 pub mod figures;
-pub mod grasp_pool;
 pub mod report;
 pub mod tables;
 pub mod trial_data;
-pub mod trials;
 
 use std::path::{Path, PathBuf};
 
 /// Errors of the analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum AnalyzeError {
-    /// A log could not be read or understood.
-    #[error("{0}")]
-    Log(String),
+    /// A log could not be read.
+    #[error("{path}: {source}")]
+    Log {
+        path: PathBuf,
+        #[source]
+        source: Box<graspcue_log::LogError>,
+    },
+    /// The scenario in a log's metadata does not load.
+    #[error("{path}: the logged scenario: {source}")]
+    LoggedScenario {
+        path: PathBuf,
+        #[source]
+        source: graspcue_log::scenario::ScenarioError,
+    },
     /// Something the analysis needs is missing.
     #[error("{0}")]
     Missing(String),
-    /// A table could not be built or written.
+    /// A table could not be built.
     #[error("table: {0}")]
-    Table(String),
+    Table(#[source] Box<polars::prelude::PolarsError>),
+    /// A table could not be written into this file.
+    #[error("table: {path}: {source}")]
+    TableFile {
+        path: PathBuf,
+        #[source]
+        source: Box<polars::prelude::PolarsError>,
+    },
     /// A figure could not be drawn.
     #[error("figure {path}: {problem}")]
     Figure { path: PathBuf, problem: String },
@@ -43,6 +57,13 @@ pub enum AnalyzeError {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// Polars' errors are large: kept boxed, so a `Result<_, AnalyzeError>` stays small.
+impl From<polars::prelude::PolarsError> for AnalyzeError {
+    fn from(e: polars::prelude::PolarsError) -> AnalyzeError {
+        AnalyzeError::Table(Box::new(e))
+    }
 }
 
 impl AnalyzeError {
