@@ -109,7 +109,13 @@ def test_read_trial_is_the_dumped_log_tick_by_tick(name, golden_dumps):
     # tick, on the ticks with a cue; no H for the other policies.
     online = [(t, f["cost_h"]) for t, f in d["/cost"] if f["grasp_index"] == "-1" and t > 0]
     if "p2" in name:
-        assert len(online) > 100
+        # HG-1 updates at the seed's 5 Hz over the reach: every 0.2 s of the cues' span (the
+        # update at t = 0 is left out above; the grasp as made is evaluated once more after
+        # the last cue).
+        cue_ts = [t for t, _ in d["/cue"]]
+        updates = [t for t, _ in online if t <= cue_ts[-1]]
+        assert len(updates) == (cue_ts[-1] - cue_ts[0]) // 200_000_000 > 30
+        assert all(b - a == 200_000_000 for a, b in zip(updates, updates[1:]))
         k, h = 0, None
         for r in rows:
             while k < len(online) and online[k][0] <= r["log_time_nanos"]:
