@@ -4,7 +4,8 @@
 //! Every cycle the pool is re-ranked by eq. (13) from the hand's pose (P9: further weighted by
 //! the post-grasp cost, [`crate::locomo::rerank_with_cost`]); the best candidate becomes the
 //! target, switching only when another one's score exceeds the target's by a relative margin
-//! (hysteresis, so the guidance does not chatter). On a switch a zero-force path is laid from
+//! (hysteresis, so the guidance does not chatter), and never on the approach (the hand nearer
+//! the target's grasp than its pre-grasp is) while the target stays reachable. On a switch a zero-force path is laid from
 //! the hand to the target's pre-grasp pose and on to its grasp pose. The guidance force is a
 //! spring–damper toward the nearest point of that path, with no force (and no damping) along
 //! it: `F = K (c - p) - D (v - (v·t) t)`, `c` the nearest point, `t` the path's tangent there.
@@ -211,9 +212,21 @@ pub fn guide_cue(
         memory.target = None;
         return none;
     };
+    // On the approach (the hand nearer the target's grasp than its pre-grasp is) the target is
+    // kept while it stays reachable: the operator is committed there, as the operator model
+    // does not re-target within its commit distance.
+    let approaching = memory.target.filter(|t| *t < pool.len()).is_some_and(|t| {
+        let g = &pool[t];
+        let to_grasp = (g.world_from_grasp.translation.vector - world_from_hand.translation.vector)
+            .norm();
+        to_grasp
+            <= (g.world_from_grasp.translation.vector - g.world_from_pregrasp.translation.vector)
+                .norm()
+    });
     let switch = match memory.target {
         None => true,
         Some(_) if !target_ok => true,
+        Some(_) if approaching => false,
         Some(t) => t != best && ranked.scores[best] > ranked.scores[t] * (1.0 + params.hysteresis),
     };
     let hand = world_from_hand.translation.vector;
@@ -432,6 +445,35 @@ mod tests {
         );
         assert_eq!(c.target, None);
         assert_eq!(c.wrench, Vector6::zeros());
+    }
+
+    #[test]
+    fn on_the_approach_the_target_is_kept() {
+        let p = GuideParams::default();
+        // (A third candidate far away keeps eq. (13)'s normalised distances below 1.)
+        let pool = vec![
+            grasp(0, 0.6, 0.0, 1.0, 1.0),
+            grasp(1, 0.6, 0.2, 1.0, 1.0),
+            grasp(2, 0.6, -0.8, 1.0, 1.0),
+        ];
+        let mut m = GuideMemory::default();
+        let far = Isometry3::translation(0.6, 0.0, 0.4);
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| true);
+        assert_eq!(c.target, Some(0));
+        // Candidate 1 now scores far better.
+        let better = vec![pool[0].clone(), grasp(1, 0.6, 0.2, 100.0, 1.0), pool[2].clone()];
+        // 3 cm from 0's grasp (its pre-grasp is 6 cm away): kept.
+        let near = Isometry3::translation(0.6, 0.0, 0.05);
+        let c = guide_cue(&p, &better, &mut m, 0.1, &near, &Vector6::zeros(), &mut |_| true);
+        assert_eq!(c.target, Some(0));
+        // Unless it is no longer reachable.
+        let c = guide_cue(&p, &better, &mut m, 5.0, &near, &Vector6::zeros(), &mut |k| k != 0);
+        assert_eq!(c.target, Some(1));
+        // Off the approach, the better one takes over.
+        let mut m = GuideMemory::default();
+        guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(&p, &better, &mut m, 0.1, &far, &Vector6::zeros(), &mut |_| true);
+        assert_eq!(c.target, Some(1));
     }
 
     #[test]
