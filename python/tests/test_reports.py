@@ -239,10 +239,16 @@ def test_record_errors_carry_the_clis_message(tmp_path):
 def test_ctrl_c_stops_a_recording_and_leaves_a_valid_log(tmp_path):
     out = tmp_path / "stopped.mcap"
     done = threading.Event()
+    # HG-1 updated every tick (an option; the default is the seed's 5 Hz), so the recording
+    # takes long enough in wall-clock time for the interrupt to land during the reach.
+    scenario = tmp_path / "task2-hg1-every-tick.toml"
+    scenario.write_text(
+        open(TASK2).read() + "\n[policy.hg1]\nupdate_period_secs = 0.0\n"
+    )
 
     def interrupt_once_ticks_are_written():
         # The log starts after the grasp planning with its header (~0.4 MB: the camera
-        # cloud); this P2 trial's whole log is ~6 MB. Then SIGINT's Python side, as Ctrl-C.
+        # cloud); this P2 trial's whole log is ~4 MB. Then SIGINT's Python side, as Ctrl-C.
         while not done.wait(0.02):
             if out.exists() and out.stat().st_size > 1_500_000:
                 _thread.interrupt_main()
@@ -252,7 +258,7 @@ def test_ctrl_c_stops_a_recording_and_leaves_a_valid_log(tmp_path):
     watcher.start()
     try:
         with pytest.raises(KeyboardInterrupt) as e:
-            graspcue.record(TASK2, "P2", 4, out)
+            graspcue.record(scenario, "P2", 4, out)
     finally:
         done.set()
         watcher.join()
