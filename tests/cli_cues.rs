@@ -362,7 +362,10 @@ fn hg1_logs_its_online_cost_with_the_cues_on_wall_clock_times() {
     // (wall-clock) log time.
     let mut want = Vec::new();
     for t in cues.keys() {
-        if want.last().is_none_or(|last: &u64| t - last >= 200_000_000 - 500) {
+        if want
+            .last()
+            .is_none_or(|last: &u64| t - last >= 200_000_000 - 500)
+        {
             want.push(*t);
         }
     }

@@ -65,7 +65,10 @@ fn task2_without_cues_the_operator_grasps_the_horizontal_bar_and_collides() {
             .map(|e| e.detail)
             .collect();
         assert_eq!(retargets.len() as u32, r.retargets);
-        assert!(retargets.iter().all(|d| d.ends_with("(Stalled)")), "{retargets:?}");
+        assert!(
+            retargets.iter().all(|d| d.ends_with("(Stalled)")),
+            "{retargets:?}"
+        );
         if matches!(r.outcome, Outcome::Collision(_)) {
             collisions += 1;
         }
@@ -133,12 +136,20 @@ fn check_hg2_cues(path: &Path, scenario: &Scenario) -> Option<(f64, f64)> {
             assert!(c.informative_torques_nm[i].abs() <= model.tau_max_nm[i] * (1.0 + 1e-9));
         }
         // q_d of eq. (9) is logged whenever there is a target.
-        assert_eq!(c.q_desired_rad.len(), if c.target_grasp >= 0 { 7 } else { 0 });
-        peak_joint = peak_joint.max(c.informative_torques_nm.iter().fold(0.0, |m, t| m.max(t.abs())));
+        assert_eq!(
+            c.q_desired_rad.len(),
+            if c.target_grasp >= 0 { 7 } else { 0 }
+        );
+        peak_joint = peak_joint.max(
+            c.informative_torques_nm
+                .iter()
+                .fold(0.0, |m, t| m.max(t.abs())),
+        );
         peak = peak.max(norm(c));
         if k > 0 {
             for i in 0..7 {
-                let jump = (c.informative_torques_nm[i] - cues[k - 1].informative_torques_nm[i]).abs();
+                let jump =
+                    (c.informative_torques_nm[i] - cues[k - 1].informative_torques_nm[i]).abs();
                 largest_step = largest_step.max(jump);
             }
         }
@@ -366,7 +377,12 @@ fn task2_hg1_updates_at_5_hz_and_its_cue_is_felt_during_the_reach() {
                 let online: Vec<u64> = online.into_iter().filter(|t| *t <= last_cue).collect();
                 let reach_nanos = last_cue - cues[0].0;
                 let want = reach_nanos / 200_000_000 + 1;
-                assert_eq!(online.len() as u64, want, "{policy}: {} updates", online.len());
+                assert_eq!(
+                    online.len() as u64,
+                    want,
+                    "{policy}: {} updates",
+                    online.len()
+                );
                 assert!(online.windows(2).all(|w| w[1] - w[0] == 200_000_000));
                 let forces: Vec<f64> = cues
                     .iter()
@@ -386,7 +402,10 @@ fn task2_hg1_updates_at_5_hz_and_its_cue_is_felt_during_the_reach() {
     // no cue; the counts are reported, and the cue must at least be felt during the reach.
     eprintln!("on the vertical bar, of 6: {vertical:?}");
     for (p, felt) in &felt_n {
-        assert!(*felt > 0.5, "{p}: mean rendered cue force {felt} N during the reach");
+        assert!(
+            *felt > 0.5,
+            "{p}: mean rendered cue force {felt} N during the reach"
+        );
     }
 }
 

@@ -189,7 +189,10 @@ impl<'m> CueChecker<'m> {
             );
         }
         // P7's q_d: the same length (none on both sides, or 7 joints), then joint by joint.
-        let q_d = cue.q_desired.map(|q| q.as_slice().to_vec()).unwrap_or_default();
+        let q_d = cue
+            .q_desired
+            .map(|q| q.as_slice().to_vec())
+            .unwrap_or_default();
         if q_d.len() != m.q_desired_rad.len() {
             self.q_desired.compare(f64::INFINITY, || {
                 format!(

@@ -41,11 +41,11 @@ use super::device::pseudo_inverse_transpose;
 use super::guide::{guide_cue, GuideMemory, GuideParams, PoolGrasp};
 use super::hg1::{hg1_cue, hg1_damping, Hg1Memory, Hg1Params, Hg1Task, Projection};
 use super::Vector6;
+use crate::contact::check_path;
 use crate::evaluate::{CandidateEvaluation, GraspClass};
 use crate::panda::{
     fk, frame_jacobian, ik, Data, FrameId, IkOptions, Jacobian, JointVector, Model,
 };
-use crate::contact::check_path;
 use crate::post_grasp::{post_grasp_path, PathOptions};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
@@ -533,6 +533,26 @@ fn pose_distance(g: &GuidanceGrasp, world_from_hand: &Isometry3<f64>, weight: f6
         + weight * twin_angle(&g.world_from_grasp.rotation, &world_from_hand.rotation)
 }
 
+/// The candidate nearest the hand in pose distance among those `keep` accepts (the first of
+/// equals), with its distance.
+fn nearest(
+    grasps: &[GuidanceGrasp],
+    world_from_hand: &Isometry3<f64>,
+    weight: f64,
+    keep: impl Fn(usize, &GuidanceGrasp) -> bool,
+) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (k, g) in grasps.iter().enumerate() {
+        if keep(k, g) {
+            let d = pose_distance(g, world_from_hand, weight);
+            if best.is_none_or(|(_, b)| d < b) {
+                best = Some((k, d));
+            }
+        }
+    }
+    best
+}
+
 /// The arm's configuration for a grasp, reached from the arm's configuration `q`: the IK of the
 /// grasp pose (or of its finger-swapped twin, the one nearer the hand's orientation first)
 /// warm-started at `q` with `q` as the null-space posture and no restarts, kept when every
@@ -555,7 +575,9 @@ pub fn desired_configuration(
     let twin = world_from_grasp * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
     let mut poses = [*world_from_grasp, twin];
     if twin.rotation.angle_to(&world_from_hand.rotation)
-        < world_from_grasp.rotation.angle_to(&world_from_hand.rotation)
+        < world_from_grasp
+            .rotation
+            .angle_to(&world_from_hand.rotation)
     {
         poses.swap(0, 1);
     }
@@ -814,28 +836,16 @@ fn hg2(
     let hand = input.world_from_hand.translation.vector;
     let weight = p.rotation_weight_m_per_rad;
     // The nearest undesired candidate, in pose distance.
-    let mut best_undesired: Option<(usize, f64)> = None;
-    for (k, g) in guidance.grasps.iter().enumerate() {
-        if !g.desired {
-            let d = pose_distance(g, input.world_from_hand, weight);
-            if best_undesired.is_none_or(|(_, b)| d < b) {
-                best_undesired = Some((k, d));
-            }
-        }
-    }
+    let best_undesired = nearest(&guidance.grasps, input.world_from_hand, weight, |_, g| {
+        !g.desired
+    });
     // The target: the nearest desired candidate not set aside, with hysteresis; a new target's
     // `q_d` is solved from the arm's configuration now, and a candidate without a clean one is
     // set aside and the next nearest tried.
     loop {
-        let mut best: Option<(usize, f64)> = None;
-        for (k, g) in guidance.grasps.iter().enumerate() {
-            if g.desired && !memory.hg2.set_aside.contains(&k) {
-                let d = pose_distance(g, input.world_from_hand, weight);
-                if best.is_none_or(|(_, b)| d < b) {
-                    best = Some((k, d));
-                }
-            }
-        }
+        let best = nearest(&guidance.grasps, input.world_from_hand, weight, |k, g| {
+            g.desired && !memory.hg2.set_aside.contains(&k)
+        });
         let current = memory
             .target
             .filter(|t| *t < guidance.grasps.len() && memory.hg2.q_to.is_some());
@@ -1138,8 +1148,8 @@ mod tests {
 
     /// A desired candidate 5 cm and turned from the hand, an undesired one 3 cm away.
     fn near_pair(hand: &Isometry3<f64>) -> Guidance {
-        let near = hand
-            * Isometry3::new(Vector3::new(0.0, 0.05, 0.02), Vector3::new(0.0, 0.0, 0.2));
+        let near =
+            hand * Isometry3::new(Vector3::new(0.0, 0.05, 0.02), Vector3::new(0.0, 0.0, 0.2));
         guidance(vec![
             grasp(0, near, true),
             grasp(1, hand * Isometry3::translation(0.03, 0.0, 0.0), false),
@@ -1198,7 +1208,8 @@ mod tests {
             let want = match reading {
                 Hg2Reading::Literal => pd * a,
                 Hg2Reading::AttractionPlusRepulsion => {
-                    let u = (hand.translation.vector - g.grasps[1].world_from_grasp.translation.vector)
+                    let u = (hand.translation.vector
+                        - g.grasps[1].world_from_grasp.translation.vector)
                         .normalize();
                     pd + jac.fixed_rows::<3>(0).transpose() * u * (p.kr_nm * a)
                 }
@@ -1244,7 +1255,15 @@ mod tests {
         let dt = 1e-3;
         let steps = (p.blend_secs / dt).round() as usize;
         for k in 1..=steps {
-            let c = cue_of(&model, &policy, &g, &mut mem, t0 + k as f64 * dt, &r.q, &zero);
+            let c = cue_of(
+                &model,
+                &policy,
+                &g,
+                &mut mem,
+                t0 + k as f64 * dt,
+                &r.q,
+                &zero,
+            );
             let q_d = c.q_desired.unwrap();
             assert!((q_d - prev).amax() <= span * 1.875 * dt / p.blend_secs + 1e-12);
             prev = q_d;
@@ -1261,14 +1280,28 @@ mod tests {
         let mk = |dx: f64, index| grasp(index, Isometry3::translation(dx, 0.0, 0.0) * hand, true);
         // Start on 0 alone.
         let mut mem = CueMemory::default();
-        let c = cue_of(&model, &policy, &guidance(vec![mk(0.05, 0)]), &mut mem, 0.0, &q, &zero);
+        let c = cue_of(
+            &model,
+            &policy,
+            &guidance(vec![mk(0.05, 0)]),
+            &mut mem,
+            0.0,
+            &q,
+            &zero,
+        );
         assert_eq!(c.target, Some(0));
         // Candidate 1 is nearer by 1 cm only: keep 0.
         let g = guidance(vec![mk(0.05, 0), mk(0.04, 1)]);
-        assert_eq!(cue_of(&model, &policy, &g, &mut mem, 0.001, &q, &zero).target, Some(0));
+        assert_eq!(
+            cue_of(&model, &policy, &g, &mut mem, 0.001, &q, &zero).target,
+            Some(0)
+        );
         // Nearer by 3 cm: switch.
         let g = guidance(vec![mk(0.05, 0), mk(0.02, 1)]);
-        assert_eq!(cue_of(&model, &policy, &g, &mut mem, 0.002, &q, &zero).target, Some(1));
+        assert_eq!(
+            cue_of(&model, &policy, &g, &mut mem, 0.002, &q, &zero).target,
+            Some(1)
+        );
     }
 
     #[test]
@@ -1317,7 +1350,15 @@ mod tests {
                 render: RenderLimits::default(),
                 ..p7(p)
             };
-            let c = cue_of(&model, &policy, &g, &mut CueMemory::default(), 0.0, &q, &zero);
+            let c = cue_of(
+                &model,
+                &policy,
+                &g,
+                &mut CueMemory::default(),
+                0.0,
+                &q,
+                &zero,
+            );
             // In the guided zone (f = 1) the unsaturated cue is the raw one.
             assert_eq!(c.f, 1.0);
             let tau = c.raw_torques_nm;
@@ -1327,7 +1368,11 @@ mod tests {
             for i in 0..7 {
                 want = want.min(model.tau_max_nm[i] / tau[i].abs());
             }
-            assert!((c.saturation - want).abs() < 1e-12, "kp {kp}: {} vs {want}", c.saturation);
+            assert!(
+                (c.saturation - want).abs() < 1e-12,
+                "kp {kp}: {} vs {want}",
+                c.saturation
+            );
             // Scaled, not clipped: the same direction, and the wrench still J⁺ᵀ of the torques.
             assert!((tau * c.saturation - c.torques_nm).amax() < 1e-12);
             assert!((jpt * c.torques_nm - c.wrench).amax() < 1e-9);
@@ -1346,7 +1391,10 @@ mod tests {
         let mut t = JointVector::repeat(0.1);
         let mut w = Vector6::repeat(0.1);
         let (t0, w0) = (t, w);
-        assert_eq!(render(&model, &RenderLimits::default(), &mut t, &mut w), 1.0);
+        assert_eq!(
+            render(&model, &RenderLimits::default(), &mut t, &mut w),
+            1.0
+        );
         assert_eq!((t, w), (t0, w0));
     }
 

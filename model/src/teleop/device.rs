@@ -580,9 +580,15 @@ mod tests {
             )
             .unwrap();
             for i in 0..7 {
-                assert!(s.qd[i].abs() <= model.dq_max_rad_per_s[i] * (1.0 + 1e-12), "{k} {i}");
+                assert!(
+                    s.qd[i].abs() <= model.dq_max_rad_per_s[i] * (1.0 + 1e-12),
+                    "{k} {i}"
+                );
                 let a = (s.qd[i] - before[i]) / dt;
-                assert!(a.abs() <= model.ddq_max_rad_per_s2[i] * (1.0 + 1e-9), "{k} {i}: {a}");
+                assert!(
+                    a.abs() <= model.ddq_max_rad_per_s2[i] * (1.0 + 1e-9),
+                    "{k} {i}: {a}"
+                );
                 fastest[i] = fastest[i].max(s.qd[i].abs() / model.dq_max_rad_per_s[i]);
             }
         }

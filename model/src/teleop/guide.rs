@@ -192,7 +192,11 @@ pub fn guide_cue(
     let mut order: Vec<usize> = (0..pool.len())
         .filter(|k| ranked.scores[*k].is_finite())
         .collect();
-    order.sort_by(|a, b| ranked.scores[*b].total_cmp(&ranked.scores[*a]).then(a.cmp(b)));
+    order.sort_by(|a, b| {
+        ranked.scores[*b]
+            .total_cmp(&ranked.scores[*a])
+            .then(a.cmp(b))
+    });
     let target_ok = memory
         .target
         .filter(|t| *t < pool.len())
@@ -217,8 +221,8 @@ pub fn guide_cue(
     // does not re-target within its commit distance.
     let approaching = memory.target.filter(|t| *t < pool.len()).is_some_and(|t| {
         let g = &pool[t];
-        let to_grasp = (g.world_from_grasp.translation.vector - world_from_hand.translation.vector)
-            .norm();
+        let to_grasp =
+            (g.world_from_grasp.translation.vector - world_from_hand.translation.vector).norm();
         to_grasp
             <= (g.world_from_grasp.translation.vector - g.world_from_pregrasp.translation.vector)
                 .norm()
@@ -305,7 +309,15 @@ mod tests {
             UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
         );
         let mut m = GuideMemory::default();
-        let c = guide_cue(&p, &pool, &mut m, 0.0, &start, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(
+            &p,
+            &pool,
+            &mut m,
+            0.0,
+            &start,
+            &Vector6::zeros(),
+            &mut |_| true,
+        );
         assert_eq!(c.target, Some(0));
         // On the path at its start, at rest: no force.
         assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-12);
@@ -316,7 +328,9 @@ mod tests {
         assert!(c.wrench.fixed_rows::<3>(0).norm() < 1e-9);
         // 1 cm off the path: pulled back by K · 1 cm.
         let off = Isometry3::translation(0.0, 0.01, 0.0) * start;
-        let c = guide_cue(&p, &pool, &mut m, 0.0, &off, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &off, &Vector6::zeros(), &mut |_| {
+            true
+        });
         assert!(
             (c.wrench[1] + 0.01 * p.stiffness_n_per_m).abs() < 1e-9,
             "{}",
@@ -335,7 +349,15 @@ mod tests {
             grasp(1, 0.6, 0.1, 1.05, 1.0),
             grasp(2, 0.9, 0.5, 0.1, 1.0),
         ];
-        let c = guide_cue(&p, &pool, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(
+            &p,
+            &pool,
+            &mut m,
+            0.0,
+            &hand,
+            &Vector6::zeros(),
+            &mut |_| true,
+        );
         let first = c.target;
         // A candidate 5 % better does not take over.
         let mut pool2 = pool.clone();
@@ -345,14 +367,32 @@ mod tests {
             pool2[0].score = 1.1;
         }
         assert_eq!(
-            guide_cue(&p, &pool2, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true).target,
+            guide_cue(
+                &p,
+                &pool2,
+                &mut m,
+                0.0,
+                &hand,
+                &Vector6::zeros(),
+                &mut |_| true
+            )
+            .target,
             first
         );
         // One twice as good does.
         let other = if first == Some(0) { 1 } else { 0 };
         pool2[other].score = 3.0;
         assert_eq!(
-            guide_cue(&p, &pool2, &mut m, 0.0, &hand, &Vector6::zeros(), &mut |_| true).target,
+            guide_cue(
+                &p,
+                &pool2,
+                &mut m,
+                0.0,
+                &hand,
+                &Vector6::zeros(),
+                &mut |_| true
+            )
+            .target,
             Some(other)
         );
         assert_eq!(m.switches, 2);
@@ -431,7 +471,11 @@ mod tests {
             &Vector6::zeros(),
             &mut now_reachable,
         );
-        assert_eq!(c.target, Some(0), "reachable now and better by more than the hysteresis");
+        assert_eq!(
+            c.target,
+            Some(0),
+            "reachable now and better by more than the hysteresis"
+        );
         assert_eq!(*asked.borrow(), vec![0, 1, 1, 0]);
         // Nothing reachable: no target, no force.
         let c = guide_cue(
@@ -458,21 +502,53 @@ mod tests {
         ];
         let mut m = GuideMemory::default();
         let far = Isometry3::translation(0.6, 0.0, 0.4);
-        let c = guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| {
+            true
+        });
         assert_eq!(c.target, Some(0));
         // Candidate 1 now scores far better.
-        let better = vec![pool[0].clone(), grasp(1, 0.6, 0.2, 100.0, 1.0), pool[2].clone()];
+        let better = vec![
+            pool[0].clone(),
+            grasp(1, 0.6, 0.2, 100.0, 1.0),
+            pool[2].clone(),
+        ];
         // 3 cm from 0's grasp (its pre-grasp is 6 cm away): kept.
         let near = Isometry3::translation(0.6, 0.0, 0.05);
-        let c = guide_cue(&p, &better, &mut m, 0.1, &near, &Vector6::zeros(), &mut |_| true);
+        let c = guide_cue(
+            &p,
+            &better,
+            &mut m,
+            0.1,
+            &near,
+            &Vector6::zeros(),
+            &mut |_| true,
+        );
         assert_eq!(c.target, Some(0));
         // Unless it is no longer reachable.
-        let c = guide_cue(&p, &better, &mut m, 5.0, &near, &Vector6::zeros(), &mut |k| k != 0);
+        let c = guide_cue(
+            &p,
+            &better,
+            &mut m,
+            5.0,
+            &near,
+            &Vector6::zeros(),
+            &mut |k| k != 0,
+        );
         assert_eq!(c.target, Some(1));
         // Off the approach, the better one takes over.
         let mut m = GuideMemory::default();
-        guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| true);
-        let c = guide_cue(&p, &better, &mut m, 0.1, &far, &Vector6::zeros(), &mut |_| true);
+        guide_cue(&p, &pool, &mut m, 0.0, &far, &Vector6::zeros(), &mut |_| {
+            true
+        });
+        let c = guide_cue(
+            &p,
+            &better,
+            &mut m,
+            0.1,
+            &far,
+            &Vector6::zeros(),
+            &mut |_| true,
+        );
         assert_eq!(c.target, Some(1));
     }
 

@@ -485,7 +485,15 @@ mod continuation_tests {
         assert_eq!(cue.f, 1.0);
         let far = Isometry3::translation(0.0, 0.0, 0.5) * hand;
         let cue = hg1_cue(
-            &model, &mut data, &params, &task, &mut memory.clone(), &q, &qd, &far, &jac,
+            &model,
+            &mut data,
+            &params,
+            &task,
+            &mut memory.clone(),
+            &q,
+            &qd,
+            &far,
+            &jac,
         );
         assert_eq!(cue.f, 1.0);
         let faded = Hg1Params {
@@ -493,11 +501,27 @@ mod continuation_tests {
             ..params
         };
         let cue = hg1_cue(
-            &model, &mut data, &faded, &task, &mut memory.clone(), &q, &qd, &hand, &jac,
+            &model,
+            &mut data,
+            &faded,
+            &task,
+            &mut memory.clone(),
+            &q,
+            &qd,
+            &hand,
+            &jac,
         );
         assert_eq!(cue.f, 1.0);
         let cue = hg1_cue(
-            &model, &mut data, &faded, &task, &mut memory.clone(), &q, &qd, &far, &jac,
+            &model,
+            &mut data,
+            &faded,
+            &task,
+            &mut memory.clone(),
+            &q,
+            &qd,
+            &far,
+            &jac,
         );
         assert_eq!(cue.f, 0.0);
         assert_eq!(cue.wrench, Vector6::zeros());

@@ -424,8 +424,8 @@ impl Operator {
     /// Take target `k` (stage by distance) and plan toward it.
     fn take<R: Rng + ?Sized>(&mut self, k: usize, t: f64, seen: &Isometry3<f64>, rng: &mut R) {
         self.current = k;
-        let far = (self.targets[k].world_from_grasp.translation.vector - seen.translation.vector)
-            .norm();
+        let far =
+            (self.targets[k].world_from_grasp.translation.vector - seen.translation.vector).norm();
         self.stage = if far > 2.0 * self.params.pre_grasp_offset_m {
             Stage::PreGrasp
         } else {
@@ -490,7 +490,10 @@ impl Operator {
         let mut shift = error * gain;
         // Yielding to the cue, except once committed (within `commit_distance_m` of the target
         // the operator holds firm, as they no longer re-target there).
-        let committed = (self.targets[self.current].world_from_grasp.translation.vector
+        let committed = (self.targets[self.current]
+            .world_from_grasp
+            .translation
+            .vector
             - seen.translation.vector)
             .norm()
             <= self.params.commit_distance_m;
@@ -798,10 +801,10 @@ mod tests {
         );
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut op = operator(
-                OperatorParams::default(),
-                vec![target_at(0.55, -0.2, 0.05)],
-                start,
-            );
+            OperatorParams::default(),
+            vec![target_at(0.55, -0.2, 0.05)],
+            start,
+        );
         let (t, index) = run_ideal(&mut op, 10.0, &mut rng).expect("grasps");
         assert_eq!(index, 7);
         // Two Fitts movements of about 0.5 m and 6 cm, plus the delays.
@@ -1038,7 +1041,10 @@ mod tests {
         let without = grasp_time(hg2, 0.0);
         let with = grasp_time(hg2, 1.0);
         let other_law = grasp_time(OperatorTask::default(), 0.0);
-        assert!((with - without - check).abs() < 0.01, "{with} {without} {check}");
+        assert!(
+            (with - without - check).abs() < 0.01,
+            "{with} {without} {check}"
+        );
         assert!((other_law - with).abs() < 0.01, "{other_law} {with}");
     }
 
