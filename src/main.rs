@@ -138,29 +138,7 @@ enum Command {
     Cues(cmd::cues::CuesArgs),
     /// Run a study (scenarios × policies × repetitions) in parallel, one MCAP per trial and a
     /// summary table `trials.csv`.
-    Study {
-        /// Scenario files, comma-separated (a bare name such as `task2` means the shipped one).
-        #[arg(long, value_delimiter = ',', required = true)]
-        scenarios: Vec<String>,
-        /// Policies, comma-separated, or `all`.
-        #[arg(long, default_value = "all")]
-        policies: String,
-        /// Repetitions per (scenario, policy); repetition r uses seed `seed0 + r`.
-        #[arg(long, default_value_t = 3)]
-        reps: u32,
-        /// Seed of the first repetition.
-        #[arg(long, default_value_t = 1)]
-        seed0: u64,
-        /// Worker threads (0: one per core).
-        #[arg(long, default_value_t = 0)]
-        jobs: usize,
-        /// Run only the K-th of N disjoint slices of the trial list: "K/N".
-        #[arg(long)]
-        shard: Option<String>,
-        /// Output directory (shards of one study may share it).
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Study(cmd::study::StudyArgs),
     /// Tables (CSV, Parquet), figures (PNG, SVG) and the report (Markdown, HTML) of a study.
     Analyze {
         /// A study directory (merged shards included) or log files.
@@ -278,23 +256,7 @@ fn run(cli: Cli) -> Result<()> {
             viz,
         } => cmd::record::run(&scenario, &policy, seed, out, json, &viz),
         Command::Cues(args) => cmd::cues::run(args),
-        Command::Study {
-            scenarios,
-            policies,
-            reps,
-            seed0,
-            jobs,
-            shard,
-            out,
-        } => cmd::study::run(
-            &scenarios,
-            &policies,
-            reps,
-            seed0,
-            jobs,
-            shard.as_deref(),
-            &out,
-        ),
+        Command::Study(args) => cmd::study::run(args),
         Command::Analyze {
             inputs,
             out,

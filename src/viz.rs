@@ -246,6 +246,7 @@ pub(crate) fn record(
             Ok(RecordExtras {
                 urdf_mesh_uri,
                 tap: None,
+                run_extra: Default::default(),
             })
         })?;
         return Ok((recorded, None));
@@ -283,6 +284,7 @@ pub(crate) fn record(
         Ok(RecordExtras {
             urdf_mesh_uri,
             tap: Some(Box::new(tap)),
+            run_extra: Default::default(),
         })
     });
     let Some((rec, thread, dropped)) = live else {

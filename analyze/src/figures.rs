@@ -6,8 +6,11 @@
 //! - [`zone_function`]: `f(d_e)` and the cue magnitude against `d_e` (Fig. 4b);
 //! - [`hand_paths`]: top view of the hand paths with the scene and the candidates coloured
 //!   by class (Fig. 5);
-//! - [`pool_costs`]: `H` per candidate, and LoCoMo's `R` against `H`.
+//! - [`pool_costs`]: `H` per candidate, and LoCoMo's `R` against `H`;
+//! - [`sweep_parameter`]: each claim's simulated effect against a swept parameter, with its
+//!   95 % band and the claimed size.
 
+use crate::claims::ClaimedSize;
 use crate::tables::GroupRow;
 use crate::trial_data::{ShapeKind, TrialData};
 use crate::AnalyzeError;
@@ -801,4 +804,171 @@ mod tests {
         check(-1.0, "");
         check(9.999_999_999_99, "10");
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A sweep: each claim's effect against one swept parameter.
+
+/// One claim's effect along a swept parameter: `(value, estimate, 95 % interval)`, sorted by
+/// value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EffectSeries {
+    pub claim_id: String,
+    pub title: String,
+    pub points: Vec<(f64, f64, Option<(f64, f64)>)>,
+    pub claimed: ClaimedSize,
+}
+
+fn draw_sweep<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    key: &str,
+    series: &[&EffectSeries],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let root = root.titled(title, font(22))?;
+    let cols = series.len().clamp(1, 3);
+    let rows = series.len().div_ceil(cols).max(1);
+    let panels = root.split_evenly((rows, cols));
+    for (s, area) in series.iter().zip(panels.iter()) {
+        let xs: Vec<f64> = s.points.iter().map(|p| p.0).collect();
+        let (x0, x1) = (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (x0, x1) = if x1 > x0 {
+            range_with_margin(x0, x1, 0.05)
+        } else {
+            (x0 - 0.5, x0 + 0.5)
+        };
+        let (nb_lo, nb_hi) = s.claimed.neighbourhood();
+        let mut lo = 0.0f64.min(nb_lo);
+        let mut hi = 0.0f64.max(if nb_hi.is_finite() { nb_hi } else { 0.1 });
+        for (_, e, ci) in &s.points {
+            let (a, b) = ci.unwrap_or((*e, *e));
+            lo = lo.min(a).min(*e);
+            hi = hi.max(b).max(*e);
+        }
+        let (lo, hi) = range_with_margin(100.0 * lo, 100.0 * hi, 0.08);
+        let mut chart = ChartBuilder::on(area)
+            .caption(s.claim_id.replace('_', " "), font(16))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, lo..hi)?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc(key)
+            .y_desc("effect (% reduction)")
+            .label_style(font(12))
+            .axis_desc_style(font(13))
+            .draw()?;
+        // The claimed neighbourhood, shaded; the claimed value as a line; no effect dashed.
+        let nb_top = if nb_hi.is_finite() { 100.0 * nb_hi } else { hi };
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x0, (100.0 * nb_lo).max(lo)), (x1, nb_top.min(hi))],
+                RGBColor(205, 235, 205).mix(0.6).filled(),
+            )))?
+            .label(format!("claimed: {}", s.claimed.text()))
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x, y - 5), (x + 14, y + 5)],
+                    RGBColor(205, 235, 205).filled(),
+                )
+            });
+        if let Some(v) = s.claimed.value() {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x0, 100.0 * v), (x1, 100.0 * v)],
+                RGBColor(27, 120, 55).stroke_width(2),
+            )))?;
+        }
+        chart.draw_series(DashedLineSeries::new(
+            vec![(x0, 0.0), (x1, 0.0)],
+            6,
+            4,
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))?;
+        // The 95 % band, then the estimates.
+        let band: Vec<(f64, f64, f64)> = s
+            .points
+            .iter()
+            .filter_map(|(x, _, ci)| ci.map(|(a, b)| (*x, 100.0 * a, 100.0 * b)))
+            .collect();
+        if band.len() >= 2 {
+            let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.0, b.2)).collect();
+            poly.extend(band.iter().rev().map(|b| (b.0, b.1)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    poly,
+                    RGBColor(31, 119, 180).mix(0.22).filled(),
+                )))?
+                .label("95 % interval")
+                .legend(|(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 5), (x + 14, y + 5)],
+                        RGBColor(31, 119, 180).mix(0.22).filled(),
+                    )
+                });
+        }
+        for (x, e, ci) in &s.points {
+            if let Some((a, b)) = ci {
+                chart.draw_series(std::iter::once(ErrorBar::new_vertical(
+                    *x,
+                    100.0 * a,
+                    100.0 * e,
+                    100.0 * b,
+                    RGBColor(31, 119, 180).stroke_width(1),
+                    8,
+                )))?;
+            }
+        }
+        let blue = RGBColor(31, 119, 180);
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().map(|p| (p.0, 100.0 * p.1)),
+                blue.stroke_width(2),
+            ))?
+            .label("simulated effect")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], blue.stroke_width(2))
+            });
+        chart.draw_series(
+            s.points
+                .iter()
+                .map(|p| Circle::new((p.0, 100.0 * p.1), 4, blue.filled())),
+        )?;
+        chart
+            .configure_series_labels()
+            .label_font(font(11))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Each claim's effect (a reduction, %) against the swept parameter `key`: the estimate at
+/// each point, its 95 % band, the claimed size's neighbourhood shaded and the claimed value as
+/// a line. File stem `sweep_<key>`.
+pub fn sweep_parameter(
+    dir: &Path,
+    key: &str,
+    series: &[EffectSeries],
+) -> Result<Figure, AnalyzeError> {
+    let shown: Vec<&EffectSeries> = series.iter().filter(|s| !s.points.is_empty()).collect();
+    let stem = format!(
+        "sweep_{}",
+        key.replace(|c: char| !c.is_ascii_alphanumeric() && c != '_', "_")
+    );
+    let title = format!("Simulated effects against {key} (95 % band; claimed size shaded)");
+    let cols = shown.len().clamp(1, 3) as u32;
+    let rows = shown.len().div_ceil(3).max(1) as u32;
+    draw_both!(dir, stem, title, (460 * cols, 40 + 380 * rows), |root| {
+        draw_sweep(root, &title, key, &shown)
+    })
 }

@@ -6,12 +6,15 @@
 //! - [`figures`]: the figures of seed 000 (Figs. 4b, 5, 7) and the pool's costs, with
 //!   plotters, PNG and SVG, text in the embedded DejaVu Sans.
 //! - [`claims`]: each claim of the seeds (`SPEC.md`) against the simulated result.
+//! - [`sweep`]: a sensitivity sweep: every claim at every point, and a robustness table of how
+//!   much of the swept range each claim survives.
 //! - [`report`]: `graspcue analyze`: all of the above into a directory with `report.md` and a
 //!   self-contained `report.html`.
 
 pub mod claims;
 pub mod figures;
 pub mod report;
+pub mod sweep;
 pub mod tables;
 pub mod trial_data;
 

@@ -13,6 +13,7 @@
 
 use crate::claims::{self, Claim};
 use crate::figures::{self, Figure};
+use crate::sweep::{self, SweepAnalysis};
 use crate::tables::{self, GroupRow};
 use crate::trial_data::TrialData;
 use crate::AnalyzeError;
@@ -43,10 +44,13 @@ pub struct Analysis {
     pub skipped: Vec<(PathBuf, String)>,
     pub claims: Vec<Claim>,
     pub groups: Vec<GroupRow>,
+    /// The sweep, when some logs are of one.
+    pub sweep: Option<SweepAnalysis>,
 }
 
-/// The `.mcap` files of the inputs: a directory's files (and its sub-directories', one level
-/// deep: shards written into sub-directories), or the files themselves; sorted, deduplicated.
+/// The `.mcap` files of the inputs: a directory's files (and its sub-directories', two levels
+/// deep: shards written into sub-directories, a sweep's point directories, a demo's sweep),
+/// or the files themselves; sorted, deduplicated.
 pub fn collect_logs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, AnalyzeError> {
     let mut files = Vec::new();
     for input in inputs {
@@ -56,8 +60,8 @@ pub fn collect_logs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, AnalyzeError> {
             while let Some((dir, depth)) = dirs.pop() {
                 for e in std::fs::read_dir(&dir).map_err(|e| AnalyzeError::io(&dir, e))? {
                     let p = e.map_err(|e| AnalyzeError::io(&dir, e))?.path();
-                    if p.is_dir() && depth == 0 {
-                        dirs.push((p, 1));
+                    if p.is_dir() && depth < 2 {
+                        dirs.push((p, depth + 1));
                     } else if p.extension().is_some_and(|x| x == "mcap") {
                         files.push(p);
                     }
@@ -156,10 +160,42 @@ pub fn analyze_data(
     out: &Path,
     opts: &Options,
 ) -> Result<Analysis, AnalyzeError> {
-    let trials: Vec<&TrialData> = data.iter().filter(|d| d.is_trial()).collect();
+    // A sweep's trials are analysed per point (crate::sweep); the body of the report is the
+    // other trials', or, when there are none, the sweep's baseline point's (else its first).
+    let swept: Vec<&TrialData> = data
+        .iter()
+        .filter(|d| d.is_trial() && sweep::point_info(d).is_some())
+        .collect();
+    let mut trials: Vec<&TrialData> = data
+        .iter()
+        .filter(|d| d.is_trial() && sweep::point_info(d).is_none())
+        .collect();
     let grasp_logs: Vec<&TrialData> = data.iter().filter(|d| !d.is_trial()).collect();
-    if trials.is_empty() && grasp_logs.is_empty() {
+    if trials.is_empty() && grasp_logs.is_empty() && swept.is_empty() {
         return Err(no_graspcue_logs(&skipped));
+    }
+    let mut body_note = None;
+    if trials.is_empty() && !swept.is_empty() {
+        let infos: Vec<_> = swept.iter().filter_map(|t| sweep::point_info(t)).collect();
+        let body = infos
+            .iter()
+            .find(|i| i.varied.is_empty())
+            .or_else(|| infos.iter().min_by_key(|i| i.index))
+            .map(|i| i.index)
+            .unwrap_or(0);
+        trials = swept
+            .iter()
+            .copied()
+            .filter(|t| sweep::point_info(t).is_some_and(|i| i.index == body))
+            .collect();
+        body_note = Some(format!(
+            "The tables, figures and claims below are of the sweep's point {body} ({}); the sweep's own section follows them.",
+            if infos.iter().any(|i| i.index == body && i.varied.is_empty()) {
+                "its baseline: the scenarios as written"
+            } else {
+                "its first"
+            }
+        ));
     }
     let tables_dir = out.join("tables");
     let figures_dir = out.join("figures");
@@ -257,6 +293,10 @@ pub fn analyze_data(
         tables::write_csv(&mut df, &p)?;
         table_files.push(p);
     }
+    let sweep_analysis = sweep::analyze_sweep(&swept, &tables_dir, &figures_dir)?;
+    if let Some(sw) = &sweep_analysis {
+        table_files.extend(sw.tables.iter().cloned());
+    }
     table_files.sort();
 
     let claims = claims::evaluate(&groups, &trials);
@@ -270,6 +310,8 @@ pub fn analyze_data(
         out,
         &skipped,
         &notes,
+        body_note.as_deref(),
+        sweep_analysis.as_ref(),
     );
     let report_md = out.join("report.md");
     let report_html = out.join("report.html");
@@ -288,6 +330,7 @@ pub fn analyze_data(
         skipped,
         claims,
         groups,
+        sweep: sweep_analysis,
     })
 }
 
@@ -335,8 +378,13 @@ fn report_blocks(
     out: &Path,
     skipped: &[(PathBuf, String)],
     notes: &[String],
+    body_note: Option<&str>,
+    sweep: Option<&SweepAnalysis>,
 ) -> Vec<Block> {
     let mut b = vec![Block::Heading(1, "graspcue study report".into())];
+    if let Some(n) = body_note {
+        b.push(Block::Para(n.to_string()));
+    }
     let mut policies: Vec<&str> = trials.iter().map(|t| t.policy.as_str()).collect();
     policies.sort_unstable();
     policies.dedup();
@@ -367,12 +415,16 @@ fn report_blocks(
                     c.source.to_string(),
                     c.claim.clone(),
                     c.result.clone(),
-                    format!("**{}**", c.verdict),
+                    format!("**{}**", c.verdict_text()),
                     c.caveat.clone(),
                 ]
             })
             .collect(),
     ));
+    b.push(Block::Para(format!(
+        "How the verdicts are reached. {}",
+        claims::VERDICT_RULES
+    )));
 
     b.push(Block::Heading(2, "Per task and policy".into()));
     b.push(Block::Table(
@@ -560,6 +612,10 @@ fn report_blocks(
         )));
     }
 
+    if let Some(sw) = sweep {
+        sweep_blocks(&mut b, sw, out);
+    }
+
     b.push(Block::Heading(2, "Tables".into()));
     b.push(Block::Links(
         table_files
@@ -590,6 +646,128 @@ fn report_blocks(
         )));
     }
     b
+}
+
+fn share_text(s: Option<f64>) -> String {
+    s.map_or("–".into(), |s| format!("{:.0} %", 100.0 * s))
+}
+
+/// The sweep's section: its points, the robustness table, the figures.
+fn sweep_blocks(b: &mut Vec<Block>, sw: &SweepAnalysis, out: &Path) {
+    b.push(Block::Heading(
+        2,
+        "Sensitivity sweep: which claims survive the model's unknowns".into(),
+    ));
+    let trials: usize = sw.points.iter().map(|p| p.trials).sum();
+    b.push(Block::Para(format!(
+        "{} points ({}) over {}, {trials} trials; the same seeds run at every point. At each point \
+         every claim is evaluated as above. A claim of a size holds at a point when the simulated \
+         effect has the claimed direction and lies within the claimed size's neighbourhood \
+         (about x: x ± {:.0} % of x); another claim holds where its verdict is reproduced. The \
+         summary says whether a claim holds at every testable point of the range (across the \
+         range), at some (in part of the range) or at none (nowhere); the share where the 95 % \
+         interval excludes no effect is beside it. Rows per parameter cover that parameter's \
+         points with the baseline.",
+        sw.points.len(),
+        sw.design.replace('_', " "),
+        sw.axes.join(", "),
+        100.0 * claims::NEIGHBOURHOOD
+    )));
+    let mut header = vec!["point".to_string(), "varied".to_string()];
+    header.extend(sw.axes.iter().cloned());
+    header.push("trials".into());
+    header.push("claims reproduced".into());
+    b.push(Block::Table(
+        header,
+        sw.points
+            .iter()
+            .map(|p| {
+                let mut row = vec![
+                    p.info.index.to_string(),
+                    if p.info.varied.is_empty() {
+                        "baseline".into()
+                    } else {
+                        p.info.varied.join(", ")
+                    },
+                ];
+                for k in &sw.axes {
+                    row.push(p.info.values.get(k).cloned().unwrap_or_default());
+                }
+                row.push(p.trials.to_string());
+                row.push(format!(
+                    "{} of {}",
+                    p.claims
+                        .iter()
+                        .filter(|c| c.verdict == claims::Verdict::Reproduced)
+                        .count(),
+                    p.claims.len()
+                ));
+                row
+            })
+            .collect(),
+    ));
+    b.push(Block::Heading(3, "Robustness".into()));
+    b.push(Block::Table(
+        [
+            "claim",
+            "testable points",
+            "direction holds",
+            "interval excludes 0",
+            "size within claim",
+            "holds",
+            "summary",
+        ]
+        .map(String::from)
+        .to_vec(),
+        sw.robustness
+            .iter()
+            .filter(|r| r.scope == "all points")
+            .map(|r| {
+                vec![
+                    format!("{} ({}; `{}`)", r.claim, r.source, r.claim_id),
+                    format!("{} of {}", r.testable, r.points),
+                    share_text(r.direction_share),
+                    share_text(r.significant_share),
+                    share_text(r.size_share),
+                    share_text(r.holds_share),
+                    format!("**{}**", r.summary),
+                ]
+            })
+            .collect(),
+    ));
+    // Per parameter (one at a time): the summary over that parameter's points.
+    let scopes: Vec<&String> = sw
+        .axes
+        .iter()
+        .filter(|k| sw.robustness.iter().any(|r| &r.scope == *k))
+        .collect();
+    if !scopes.is_empty() {
+        b.push(Block::Para(
+            "Per parameter: the summary over that parameter's points with the baseline (the share of them where the claim holds)."
+                .into(),
+        ));
+        let mut header = vec!["claim".to_string()];
+        header.extend(scopes.iter().map(|k| k.to_string()));
+        let mut rows = Vec::new();
+        for r in sw.robustness.iter().filter(|r| r.scope == "all points") {
+            let mut row = vec![format!("`{}`", r.claim_id)];
+            for k in &scopes {
+                row.push(
+                    sw.robustness
+                        .iter()
+                        .find(|q| q.claim_id == r.claim_id && &q.scope == *k)
+                        .map_or("–".into(), |q| {
+                            format!("{} ({})", q.summary, share_text(q.holds_share))
+                        }),
+                );
+            }
+            rows.push(row);
+        }
+        b.push(Block::Table(header, rows));
+    }
+    for f in &sw.figures {
+        b.push(Block::Image(rel(out, &f.png), f.title.clone()));
+    }
 }
 
 fn md_cell(s: &str) -> String {

@@ -177,6 +177,12 @@ pub struct TrialData {
     pub cost_updates_in_reach: usize,
     /// Number of messages lost to damage.
     pub messages_lost: u64,
+    /// The trial's timeout, s (`[trial] timeout_secs` of the logged scenario).
+    pub timeout_secs: f64,
+    /// The object the task carries (`[task] object`), when the scenario has a task.
+    pub task_object: Option<String>,
+    /// The sweep point's run-metadata entries (`sweep.*`), empty outside a sweep.
+    pub sweep: std::collections::BTreeMap<String, String>,
 }
 
 fn nanos_to_secs(t: u64) -> f64 {
@@ -386,6 +392,17 @@ impl TrialData {
             grasp_part,
             cost_updates_in_reach: reach_costs.len(),
             messages_lost: log.damage.messages_lost(),
+            timeout_secs: scenario.trial.params.timeout_secs,
+            task_object: scenario
+                .task
+                .as_ref()
+                .map(|t| scenario.file.objects[t.object].name.clone()),
+            sweep: run
+                .extra
+                .iter()
+                .filter(|(k, _)| k.starts_with("sweep."))
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
         })
     }
 

@@ -59,6 +59,7 @@ pub mod mcap_read;
 pub mod mcap_write;
 pub mod meshes;
 pub mod msgs;
+pub mod overrides;
 pub mod robot_state;
 pub mod run_meta;
 pub mod scenario;

@@ -107,7 +107,7 @@ use graspcue_model::teleop::guide::GuideParams;
 use graspcue_model::teleop::hg1::{Hg1Params, Projection};
 use graspcue_model::teleop::operator::OperatorParams;
 use graspcue_model::teleop::{MasterKind, TrialParams};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// How often the derived topics are written (joint states and cues are every tick).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,7 +138,7 @@ macro_rules! section {
         } $( extra { $( $(#[$em:meta])* $efield:ident : $ety:ty ),* $(,)? } )?
     ) => {
         $(#[$m])*
-        #[derive(Clone, Debug, Deserialize, PartialEq)]
+        #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
         #[serde(deny_unknown_fields, default)]
         pub struct $name {
             $( pub $field: $ty, )*
@@ -285,7 +285,7 @@ section! {
 }
 
 /// The slave's tracking gains under the Panda master, and the master's joint damping.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct PandaMasterSection {
     pub tracking_kp_per_s2: f64,
@@ -308,7 +308,7 @@ impl Default for PandaMasterSection {
 }
 
 /// The impedance device and its coupling.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceMasterSection {
     pub mass_kg: f64,
@@ -349,7 +349,7 @@ impl Default for ImpedanceMasterSection {
 }
 
 /// `[master]`: `kind = "panda"` (default) or `"impedance"`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum MasterSection {
     Panda(PandaMasterSection),
@@ -363,7 +363,7 @@ impl Default for MasterSection {
 }
 
 /// `[policy]`: one sub-table per parametrised policy.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct PolicySection {
     pub hg1: Hg1Section,
@@ -372,7 +372,7 @@ pub struct PolicySection {
 }
 
 /// `[log]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct LogSection {
     pub tf_period_secs: f64,

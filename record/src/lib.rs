@@ -6,6 +6,8 @@
 //!   `graspcue_model::teleop`), logged through `graspcue-log`.
 //! - [`study`]: scenarios × policies × repetitions in parallel (rayon), shardable,
 //!   byte-identical whatever the thread count.
+//! - [`sweep`]: a study at points of a parameter space (`study --sweep`): one at a time, a
+//!   grid or a Latin hypercube of scenario overrides by TOML path.
 //! - [`offline`]: a policy's cues along a motion recorded elsewhere (`graspcue cues`).
 //!
 //! Invariant: sim time is the only clock; one seeded RNG is passed explicitly.
@@ -13,6 +15,7 @@
 pub mod grasps;
 pub mod offline;
 pub mod study;
+pub mod sweep;
 pub mod trial;
 
 /// Errors of the recorder.

@@ -8,15 +8,40 @@
 //! the shard split or the order in which trials finish.
 
 use crate::grasps::{plan_grasps, GraspPlan};
-use crate::trial::{record_trial_with_plan, Outcome, TrialResult};
+use crate::trial::{record_trial_with_plan, Outcome, RecordExtras, TrialResult};
 use crate::RecordError;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::PolicyId;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A scenario of a study: where its logs go and what their run metadata adds (a sweep's
+/// point).
+#[derive(Clone, Debug)]
+pub struct StudyScenario {
+    pub scenario: Scenario,
+    pub path: PathBuf,
+    /// The directory of its logs.
+    pub out: PathBuf,
+    /// Run-metadata entries added to each of its logs.
+    pub run_extra: BTreeMap<String, String>,
+}
+
+impl StudyScenario {
+    /// A scenario whose logs go to `out` with nothing added.
+    pub fn new(scenario: Scenario, path: PathBuf, out: &Path) -> StudyScenario {
+        StudyScenario {
+            scenario,
+            path,
+            out: out.to_path_buf(),
+            run_extra: BTreeMap::new(),
+        }
+    }
+}
 
 /// One trial of a study.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -85,21 +110,23 @@ pub struct StudyRecord {
     pub result: TrialResult,
 }
 
-/// Run `trials` (already filtered to a shard) into `out`, `jobs` threads (0: rayon's default).
+/// Run `trials` (already filtered to a shard), each into its scenario's directory, `jobs`
+/// threads (0: rayon's default).
 /// `on_done` is called as each trial finishes (from the worker threads). When `stop` is set,
 /// running trials finish their logs and no new one starts. Returns the records in trial-list
 /// order.
 #[allow(clippy::too_many_arguments)]
 pub fn run_study(
-    scenarios: &[(Scenario, PathBuf)],
+    scenarios: &[StudyScenario],
     trials: &[StudyTrial],
-    out: &Path,
     jobs: usize,
     stop: &AtomicBool,
     on_done: &(dyn Fn(&StudyRecord) + Sync),
 ) -> Result<Vec<StudyRecord>, RecordError> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| RecordError::Log(format!("{}: {e}", out.display())))?;
+    for s in scenarios {
+        std::fs::create_dir_all(&s.out)
+            .map_err(|e| RecordError::Log(format!("{}: {e}", s.out.display())))?;
+    }
     // Group by (scenario, seed): one plan per group.
     let mut groups: Vec<Vec<&StudyTrial>> = Vec::new();
     for t in trials {
@@ -124,7 +151,8 @@ pub fn run_study(
                     return Ok(records);
                 }
                 let first = group[0];
-                let (scenario, path) = &scenarios[first.scenario];
+                let study_scenario = &scenarios[first.scenario];
+                let (scenario, path) = (&study_scenario.scenario, &study_scenario.path);
                 let plan: GraspPlan =
                     plan_grasps(scenario, &mut ChaCha8Rng::seed_from_u64(first.seed))?;
                 for t in group {
@@ -134,9 +162,14 @@ pub fn run_study(
                     let policy = scenario.trial.policy(t.policy).ok_or_else(|| {
                         RecordError::Scene(format!("policy {} is not available", t.policy))
                     })?;
-                    let log = out.join(log_name(scenario, t));
-                    let (result, _) =
-                        record_trial_with_plan(scenario, path, &plan, policy, t.seed, &log, stop)?;
+                    let log = study_scenario.out.join(log_name(scenario, t));
+                    let extras = RecordExtras {
+                        run_extra: study_scenario.run_extra.clone(),
+                        ..RecordExtras::default()
+                    };
+                    let (result, _) = record_trial_with_plan(
+                        scenario, path, &plan, policy, t.seed, &log, stop, extras,
+                    )?;
                     let record = StudyRecord {
                         trial: (*t).clone(),
                         log,

@@ -982,6 +982,9 @@ pub struct RecordExtras {
     pub urdf_mesh_uri: Option<String>,
     /// Sees every message as it is written (the live Rerun stream of `graspcue record`).
     pub tap: Option<Box<dyn graspcue_log::mcap_write::WriteTap>>,
+    /// Run-metadata entries added to the log (a sweep point's: [`crate::sweep`]); they change
+    /// neither the trial nor what verify recomputes (the scenario text the log carries does).
+    pub run_extra: std::collections::BTreeMap<String, String>,
 }
 
 /// The run metadata key of [`RecordExtras::urdf_mesh_uri`].
@@ -1036,8 +1039,9 @@ pub fn trial_log_header(
     Ok(header)
 }
 
-/// [`record_trial`] with the plan of `(scenario, seed)` made beforehand (a study shares one
-/// plan between the policies of a seed; the log is the same byte for byte).
+/// [`record_trial_with`] with the plan of `(scenario, seed)` made beforehand (a study shares
+/// one plan between the policies of a seed; the log is the same byte for byte).
+#[allow(clippy::too_many_arguments)]
 pub fn record_trial_with_plan(
     scenario: &Scenario,
     scenario_path: &Path,
@@ -1046,6 +1050,7 @@ pub fn record_trial_with_plan(
     seed: u64,
     out: &Path,
     stop: &AtomicBool,
+    extras: RecordExtras,
 ) -> Result<(TrialResult, WriteSummary), RecordError> {
     record_planned(
         scenario,
@@ -1055,7 +1060,7 @@ pub fn record_trial_with_plan(
         seed,
         out,
         stop,
-        RecordExtras::default(),
+        extras,
     )
 }
 
@@ -1071,6 +1076,9 @@ fn record_planned(
     extras: RecordExtras,
 ) -> Result<(TrialResult, WriteSummary), RecordError> {
     let mut header = trial_log_header(scenario, scenario_path, plan, &policy, seed)?;
+    for (k, v) in extras.run_extra {
+        header.run.extra.insert(k, v);
+    }
     if let Some(uri) = extras.urdf_mesh_uri {
         header.urdf = graspcue_log::urdf::panda_urdf_with_meshes(&Model::panda_with_hand(), &uri);
         header.run.extra.insert(URDF_MESHES_KEY.into(), uri);

@@ -33,13 +33,29 @@ pub(crate) fn analysis_text(a: &graspcue_analyze::report::Analysis) -> String {
     for c in &a.claims {
         s.push_str(&format!(
             "claim ({}): {} -> {}\n",
-            c.source, c.claim, c.verdict
+            c.source,
+            c.claim,
+            c.verdict_text()
         ));
+    }
+    if let Some(sw) = &a.sweep {
+        s.push_str(&format!(
+            "sweep: {} points ({}) over {}\n",
+            sw.points.len(),
+            sw.design,
+            sw.axes.join(", ")
+        ));
+        for r in sw.robustness.iter().filter(|r| r.scope == "all points") {
+            s.push_str(&format!(
+                "robustness ({}): {} -> {}\n",
+                r.source, r.claim, r.summary
+            ));
+        }
     }
     s.push_str(&format!(
         "tables: {}\nfigures: {}\nreport: {} and {}\n",
         a.tables.len(),
-        a.figures.len() * 2,
+        (a.figures.len() + a.sweep.as_ref().map_or(0, |s| s.figures.len())) * 2,
         a.report_md.display(),
         a.report_html.display()
     ));

@@ -12,7 +12,7 @@ use graspcue_log::grasp_log::write_grasp_log;
 use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::{Policy, PolicyId};
 use graspcue_record::grasps::plan_grasps;
-use graspcue_record::study::{interrupted, run_study, trial_list};
+use graspcue_record::study::{interrupted, run_study, trial_list, StudyScenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -20,6 +20,16 @@ use std::path::{Path, PathBuf};
 
 /// Repetitions (seeds 1, 2, ...) of the demo's trials per scenario and policy.
 const TRIAL_REPS: u32 = 3;
+
+/// The demo's sensitivity sweep (one at a time around the scenarios' values): two parameters
+/// with no published value, three points each, so the report always has its robustness table.
+const SWEEP: [&str; 2] = [
+    "operator.cue_compliance=0.25:0.75:3",
+    "policy.p7.kp_nm_per_rad=2:8:3",
+];
+
+/// Repetitions of the sweep's trials per point, scenario and policy.
+const SWEEP_REPS: u32 = 2;
 
 pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -66,7 +76,7 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         }
         let scenario = Scenario::load(file)?;
         if scenario.task.is_some() {
-            trial_scenarios.push((scenario, file.clone()));
+            trial_scenarios.push(StudyScenario::new(scenario, file.clone(), out));
         }
     }
     let policies: Vec<PolicyId> = PolicyId::ALL
@@ -74,10 +84,10 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
         .filter(|p| Policy::with_defaults(*p).is_some())
         .collect();
     let list = trial_list(trial_scenarios.len(), &policies, TRIAL_REPS, 1);
-    let records = run_study(&trial_scenarios, &list, out, 0, stop, &|r| {
+    let records = run_study(&trial_scenarios, &list, 0, stop, &|r| {
         println!(
             "{} {} seed {}: {}{}, log {}",
-            trial_scenarios[r.trial.scenario].0.file.name,
+            trial_scenarios[r.trial.scenario].scenario.file.name,
             r.trial.policy,
             r.trial.seed,
             r.result.outcome.as_str(),
@@ -109,6 +119,36 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     if interrupted(&records, list.len()) {
         return Err(crate::Interrupted(
             "demo interrupted; the logs written so far are finished".into(),
+        )
+        .into());
+    }
+    // The sensitivity sweep, into `sweep/point-NNN` (analysed with the rest: the report's
+    // body is the study's, the sweep has its own section).
+    let loaded: Vec<(Scenario, PathBuf)> = trial_scenarios
+        .iter()
+        .map(|s| (s.scenario.clone(), s.path.clone()))
+        .collect();
+    let sweep_dir = out.join("sweep");
+    let specs: Vec<String> = SWEEP.iter().map(|s| s.to_string()).collect();
+    let sweep = graspcue_record::sweep::build(
+        &specs,
+        graspcue_record::sweep::Design::OneAtATime,
+        1,
+        &loaded,
+        &sweep_dir,
+    )?;
+    super::study::write_manifest(&sweep, &sweep_dir)?;
+    let sweep_list = trial_list(sweep.scenarios.len(), &policies, SWEEP_REPS, 1);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let sweep_records = run_study(&sweep.scenarios, &sweep_list, 0, stop, &|_| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if n % 36 == 0 || n == sweep_list.len() {
+            println!("sweep: {n} of {} trials", sweep_list.len());
+        }
+    })?;
+    if interrupted(&sweep_records, sweep_list.len()) {
+        return Err(crate::Interrupted(
+            "demo interrupted during the sweep; the logs written so far are finished".into(),
         )
         .into());
     }

@@ -135,9 +135,16 @@ fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Resul
                 .policy(id)
                 .ok_or_else(|| anyhow!("{}: policy {id} is not available", golden.display()))?;
             // A log that carried the mesh URDF is re-recorded with it.
+            // A sweep point's entries are kept.
             let extras = graspcue_record::trial::RecordExtras {
                 urdf_mesh_uri: run.urdf_meshes.clone(),
                 tap: None,
+                run_extra: run
+                    .extra
+                    .iter()
+                    .filter(|(k, _)| k.starts_with("sweep."))
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect(),
             };
             let (result, _) = graspcue_record::trial::record_trial_with(
                 &scenario,
