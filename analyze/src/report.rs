@@ -120,15 +120,44 @@ pub fn read_files(files: &[PathBuf], on_read: &(dyn Fn() + Sync)) -> ReadLogs {
 }
 
 /// Analyse the logs `files` (as [`collect_logs`] gives them) into `out`, calling `on_read` once
-/// per log read ([`read_files`]).
+/// per log read ([`read_files`]). A sweep's logs are grouped by their point (from their run
+/// metadata) and read one point at a time, each point's claims evaluated and its data dropped
+/// before the next is read, so a sweep of thousands of trials analyses in the memory of one
+/// point; the other logs, and the point the report's body shows when there are no others,
+/// are read as a study's.
 pub fn analyze_files(
     files: &[PathBuf],
     out: &Path,
     opts: &Options,
     on_read: &(dyn Fn() + Sync),
 ) -> Result<Analysis, AnalyzeError> {
-    let (data, skipped) = read_files(files, on_read);
-    analyze_data(&data, skipped, out, opts)
+    let points: Vec<Option<usize>> = files.par_iter().map(|f| sweep::point_of_file(f)).collect();
+    let mut plain = Vec::new();
+    let mut by_point: std::collections::BTreeMap<usize, Vec<PathBuf>> = Default::default();
+    for (f, p) in files.iter().zip(points) {
+        match p {
+            Some(p) => by_point.entry(p).or_default().push(f.clone()),
+            None => plain.push(f.clone()),
+        }
+    }
+    if by_point.is_empty() {
+        let (data, skipped) = read_files(files, on_read);
+        return analyze_data(&data, skipped, out, opts);
+    }
+    let (mut data, mut skipped) = read_files(&plain, on_read);
+    let body_from_sweep = !data.iter().any(|d| d.is_trial());
+    let body_point = *by_point.keys().next().expect("not empty");
+    let mut points = Vec::new();
+    for (p, files) in &by_point {
+        let (point_data, point_skipped) = read_files(files, on_read);
+        skipped.extend(point_skipped);
+        let trials: Vec<&TrialData> = point_data.iter().filter(|d| d.is_trial()).collect();
+        points.extend(sweep::evaluate_point(&trials)?);
+        if body_from_sweep && *p == body_point {
+            data.extend(point_data);
+        }
+    }
+    analyze_with(&data, Some(points), skipped, out, opts)
 }
 
 /// The error when none of the inputs could be read as a graspcue log.
@@ -160,6 +189,18 @@ pub fn analyze_data(
     out: &Path,
     opts: &Options,
 ) -> Result<Analysis, AnalyzeError> {
+    analyze_with(data, None, skipped, out, opts)
+}
+
+/// Analyse logs already read; a sweep's points either evaluated already (`sweep_points`, the
+/// streaming path, where `data` holds only the body's sweep point) or from `data`'s swept logs.
+fn analyze_with(
+    data: &[TrialData],
+    sweep_points: Option<Vec<sweep::SweepPoint>>,
+    skipped: Vec<(PathBuf, String)>,
+    out: &Path,
+    opts: &Options,
+) -> Result<Analysis, AnalyzeError> {
     // A sweep's trials are analysed per point (crate::sweep); the body of the report is the
     // other trials', or, when there are none, the sweep's baseline point's (else its first).
     let swept: Vec<&TrialData> = data
@@ -171,7 +212,11 @@ pub fn analyze_data(
         .filter(|d| d.is_trial() && sweep::point_info(d).is_none())
         .collect();
     let grasp_logs: Vec<&TrialData> = data.iter().filter(|d| !d.is_trial()).collect();
-    if trials.is_empty() && grasp_logs.is_empty() && swept.is_empty() {
+    if trials.is_empty()
+        && grasp_logs.is_empty()
+        && swept.is_empty()
+        && sweep_points.as_ref().is_none_or(|p| p.is_empty())
+    {
         return Err(no_graspcue_logs(&skipped));
     }
     let mut body_note = None;
@@ -293,7 +338,10 @@ pub fn analyze_data(
         tables::write_csv(&mut df, &p)?;
         table_files.push(p);
     }
-    let sweep_analysis = sweep::analyze_sweep(&swept, &tables_dir, &figures_dir)?;
+    let sweep_analysis = match sweep_points {
+        Some(points) => sweep::summarize(points, &tables_dir, &figures_dir)?,
+        None => sweep::analyze_sweep(&swept, &tables_dir, &figures_dir)?,
+    };
     if let Some(sw) = &sweep_analysis {
         table_files.extend(sw.tables.iter().cloned());
     }

@@ -183,6 +183,38 @@ fn robustness_rows(points: &[&SweepPoint], scope: &str) -> Vec<Robustness> {
     out
 }
 
+/// The sweep point of a log from its run metadata alone (the scan; no message is decoded):
+/// the streaming analysis groups files by it before reading them. `None` outside a sweep, or
+/// for a file that cannot be opened (its full read reports why).
+pub fn point_of_file(path: &Path) -> Option<usize> {
+    let reader = graspcue_log::mcap_read::LogReader::open(path).ok()?;
+    let run = reader.index().log_meta().run?;
+    run.extra.get(POINT)?.parse().ok()
+}
+
+/// The claims at one point, from its trials (all of one `sweep.point`); `None` for no trial.
+/// An axis the point leaves at the baseline may have different values in different scenarios
+/// (the clutter scene's own `depth_error_ratio`): such a value is `baseline` (unknown) for the
+/// point as a whole, and the point is left out of that parameter's figure.
+pub fn evaluate_point(trials: &[&TrialData]) -> Result<Option<SweepPoint>, AnalyzeError> {
+    let infos: Vec<PointInfo> = trials.iter().filter_map(|t| point_info(t)).collect();
+    let Some(mut info) = infos.first().cloned() else {
+        return Ok(None);
+    };
+    for (k, v) in info.values.iter_mut() {
+        if infos.iter().any(|i| i.values.get(k) != Some(v)) {
+            *v = "baseline".into();
+        }
+    }
+    let df = tables::trials_frame(trials)?;
+    let groups = tables::group_rows(&tables::policies_frame(&df)?)?;
+    Ok(Some(SweepPoint {
+        info,
+        trials: trials.len(),
+        claims: claims::evaluate(&groups, trials),
+    }))
+}
+
 /// Analyse the swept logs (each with its `sweep.point`): claims per point, robustness rows,
 /// tables `sweep_effects` and `robustness` (CSV, Parquet) in `tables_dir`, one figure per
 /// swept parameter in `figures_dir`. `None` when no log is of a sweep.
@@ -191,29 +223,31 @@ pub fn analyze_sweep(
     tables_dir: &Path,
     figures_dir: &Path,
 ) -> Result<Option<SweepAnalysis>, AnalyzeError> {
-    let mut by_point: BTreeMap<usize, (PointInfo, Vec<&TrialData>)> = BTreeMap::new();
+    let mut by_point: BTreeMap<usize, Vec<&TrialData>> = BTreeMap::new();
     for t in swept {
-        let Some(info) = point_info(t) else { continue };
-        by_point
-            .entry(info.index)
-            .or_insert_with(|| (info.clone(), Vec::new()))
-            .1
-            .push(t);
+        if let Some(info) = point_info(t) {
+            by_point.entry(info.index).or_default().push(t);
+        }
     }
-    let Some((first, _)) = by_point.values().next() else {
+    let mut points = Vec::new();
+    for trials in by_point.values() {
+        points.extend(evaluate_point(trials)?);
+    }
+    summarize(points, tables_dir, figures_dir)
+}
+
+/// The sweep from its points' claims (in point order): robustness rows, tables and figures.
+/// `None` for no point.
+pub fn summarize(
+    mut points: Vec<SweepPoint>,
+    tables_dir: &Path,
+    figures_dir: &Path,
+) -> Result<Option<SweepAnalysis>, AnalyzeError> {
+    points.sort_by_key(|p| p.info.index);
+    let Some(first) = points.first() else {
         return Ok(None);
     };
-    let (design, axes) = (first.design.clone(), first.axes.clone());
-    let mut points = Vec::new();
-    for (info, trials) in by_point.values() {
-        let df = tables::trials_frame(trials)?;
-        let groups = tables::group_rows(&tables::policies_frame(&df)?)?;
-        points.push(SweepPoint {
-            info: info.clone(),
-            trials: trials.len(),
-            claims: claims::evaluate(&groups, trials),
-        });
-    }
+    let (design, axes) = (first.info.design.clone(), first.info.axes.clone());
     // Robustness: all points; each parameter of a one-at-a-time sweep with the baseline.
     let all: Vec<&SweepPoint> = points.iter().collect();
     let mut robustness = robustness_rows(&all, "all points");

@@ -158,7 +158,7 @@ pub struct Sweep {
     pub design: Design,
     pub axes: Vec<Axis>,
     pub points: Vec<Point>,
-    /// The first scenario's values of the swept keys (the manifest's baseline).
+    /// The scenarios' values of the swept keys where they agree (the manifest's baseline).
     pub baseline: BTreeMap<String, Option<Number>>,
     /// Point-major: point 0 with every scenario, then point 1, ...
     pub scenarios: Vec<StudyScenario>,
@@ -184,8 +184,15 @@ pub fn build(
         }
         baselines.push(b);
     }
-    let baseline = baselines.first().cloned().unwrap_or_default();
+    let mut baseline = baselines.first().cloned().unwrap_or_default();
     settle_types(&mut axes, &baseline);
+    // The manifest's baseline of a key the scenarios set differently is unknown (each log still
+    // carries its own scenario's value).
+    for (k, v) in baseline.iter_mut() {
+        if baselines.iter().any(|b| b.get(k) != Some(v)) {
+            *v = None;
+        }
+    }
     let points = points(&axes, design, seed0)?;
     let mut scenarios = Vec::new();
     for point in &points {
