@@ -348,12 +348,43 @@ impl Default for ImpedanceMasterSection {
     }
 }
 
-/// `[master]`: `kind = "panda"` (default) or `"impedance"`.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// `[master]`: `kind = "panda"` (the default, also when `kind` is left out) or `"impedance"`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum MasterSection {
     Panda(PandaMasterSection),
     Impedance(ImpedanceMasterSection),
+}
+
+/// By hand: serde's internally tagged enums need the tag, and `[master]` without `kind` is the
+/// Panda master (so `max_cue_force_n = 20.0` alone, or a sweep of it, means the default master).
+impl<'de> Deserialize<'de> for MasterSection {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut table = toml::Table::deserialize(d)?;
+        let kind = match table.remove("kind") {
+            None => "panda".to_string(),
+            Some(toml::Value::String(s)) => s,
+            Some(v) => {
+                return Err(D::Error::custom(format!(
+                    "`kind`: expected a string, found {}",
+                    v.type_str()
+                )))
+            }
+        };
+        let rest = toml::Value::Table(table);
+        match kind.as_str() {
+            "panda" => PandaMasterSection::deserialize(rest)
+                .map(MasterSection::Panda)
+                .map_err(D::Error::custom),
+            "impedance" => ImpedanceMasterSection::deserialize(rest)
+                .map(MasterSection::Impedance)
+                .map_err(D::Error::custom),
+            other => Err(D::Error::custom(format!(
+                "unknown variant `{other}`, expected `panda` or `impedance`"
+            ))),
+        }
+    }
 }
 
 impl Default for MasterSection {
@@ -667,5 +698,34 @@ mod tests {
         assert_eq!(cost_weight(&p9), 3.0);
         let p8 = policy("[policy.guide]\ncost_weight = 3.0", PolicyId::P8);
         assert_eq!(cost_weight(&p8), 0.0);
+    }
+
+    fn setup(extra: &str) -> Result<super::TrialSetup, String> {
+        let text = format!("{TASK2}\n{extra}\n");
+        Scenario::from_text(Path::new("task2-variant.toml"), &text)
+            .map(|s| s.trial)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_master_table_without_kind_is_the_panda_master() {
+        let plain = setup("").unwrap();
+        let same = setup("[master]").unwrap();
+        assert_eq!(same, plain);
+        let named = setup("[master]\nkind = \"panda\"\nmax_cue_force_n = 12.0").unwrap();
+        let bare = setup("[master]\nmax_cue_force_n = 12.0").unwrap();
+        assert_eq!(bare, named);
+        assert_eq!(bare.render.max_force_n, 12.0);
+        assert_ne!(bare, plain);
+        let imp = setup("[master]\nkind = \"impedance\"\nmax_force_n = 9.0").unwrap();
+        assert_eq!(imp.master.as_str(), "impedance");
+        for (extra, want) in [
+            ("[master]\nkind = \"haptic\"", "unknown variant `haptic`"),
+            ("[master]\nkind = 3", "`kind`: expected a string"),
+            ("[master]\nmax_force_n = 9.0", "unknown field `max_force_n`"),
+        ] {
+            let e = setup(extra).unwrap_err();
+            assert!(e.contains(want) && e.contains("master"), "{extra}: {e}");
+        }
     }
 }
