@@ -393,4 +393,113 @@ mod tests {
         }
         assert_eq!(Number::Integer(3).to_string(), "3");
     }
+
+    /// Every numeric leaf of a TOML value, by path, sorted.
+    fn leaves(v: &toml::Value, prefix: &str, out: &mut Vec<(String, Number)>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let p = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(v, &p, out);
+                }
+            }
+            v => {
+                if let Some(n) = as_number(v) {
+                    out.push((prefix.to_string(), n));
+                }
+            }
+        }
+    }
+
+    /// The trial sections of a loaded scenario as TOML, defaults filled in.
+    fn sections(s: &crate::scenario::Scenario) -> Vec<(String, Number)> {
+        let f = &s.file;
+        let mut t = toml::Table::new();
+        let mut put = |k: &str, v: toml::Value| {
+            t.insert(k.into(), v);
+        };
+        put(
+            "trial",
+            toml::Value::try_from(f.trial.clone().unwrap_or_default()).unwrap(),
+        );
+        put(
+            "master",
+            toml::Value::try_from(f.master.clone().unwrap_or_default()).unwrap(),
+        );
+        put(
+            "operator",
+            toml::Value::try_from(f.operator.clone().unwrap_or_default()).unwrap(),
+        );
+        put(
+            "policy",
+            toml::Value::try_from(f.policy.clone().unwrap_or_default()).unwrap(),
+        );
+        put(
+            "log",
+            toml::Value::try_from(f.log.clone().unwrap_or_default()).unwrap(),
+        );
+        let mut out = Vec::new();
+        leaves(&toml::Value::Table(t), "", &mut out);
+        out
+    }
+
+    /// For every trial section (`[trial]`, `[master]` of both kinds, `[operator]`,
+    /// `[policy.p7]`, `[policy.hg1]`, `[policy.guide]`, `[log]`): an empty table is the
+    /// defaults; setting any one numeric field to the value it has changes no model value (the
+    /// class of bug where `[policy.guide] hysteresis = 0.15`, the default, set P9's cost weight
+    /// to 0); setting it to another value changes that field only in the file's sections, and
+    /// changes the trial's model values.
+    #[test]
+    fn every_trial_section_field_sets_that_field_alone() {
+        use crate::scenario::Scenario;
+        use std::path::Path;
+        const TASK2: &str = include_str!("../../datasets/scenarios/task2.toml");
+        for master in ["", "\n[master]\nkind = \"impedance\"\n"] {
+            let text = format!("{TASK2}{master}");
+            let load = |t: &str| Scenario::from_text(Path::new("task2.toml"), t);
+            let base = load(&text).unwrap();
+            let empty = format!(
+                "{text}\n[trial]\n[policy.p7]\n[policy.hg1]\n[policy.guide]\n[log]\n{}",
+                if master.is_empty() { "[master]\n" } else { "" }
+            );
+            assert_eq!(
+                load(&empty).unwrap().trial,
+                base.trial,
+                "empty tables {master:?}"
+            );
+            let before = sections(&base);
+            let mut n = 0;
+            for (key, value) in &before {
+                // The field set to the value it has: nothing changes (the P9 bug: a table that
+                // named a field at its default set another field).
+                let same = load(&set_number(&text, key, *value).unwrap()).unwrap();
+                assert_eq!(same.trial, base.trial, "{key} = {value} (its own value)");
+                let changed = match value {
+                    Number::Integer(i) => Number::Integer(i + 1),
+                    Number::Float(f) if *f > 0.0 => Number::Float(f * 0.9),
+                    Number::Float(_) => Number::Float(0.1),
+                };
+                let edited = set_number(&text, key, changed).unwrap();
+                let s = load(&edited).unwrap_or_else(|e| panic!("{key} = {changed}: {e}"));
+                let after = sections(&s);
+                let diff: Vec<&String> = before
+                    .iter()
+                    .zip(&after)
+                    .filter(|(a, b)| a != b)
+                    .map(|(a, _)| &a.0)
+                    .collect();
+                assert_eq!(diff, [key], "{key} = {changed}");
+                assert_ne!(
+                    s.trial, base.trial,
+                    "{key} = {changed} changed no model value"
+                );
+                n += 1;
+            }
+            assert!(n > 60, "only {n} fields");
+        }
+    }
 }
