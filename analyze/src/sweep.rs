@@ -19,61 +19,17 @@ use crate::figures::{self, EffectSeries, Figure};
 use crate::tables;
 use crate::trial_data::TrialData;
 use crate::AnalyzeError;
+use graspcue_log::run_meta::SweepMeta;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Run-metadata keys (as `graspcue_record::sweep` writes them).
-const POINT: &str = "sweep.point";
-const DESIGN: &str = "sweep.design";
-const VARIED: &str = "sweep.varied";
-const AXES: &str = "sweep.axes";
-const VALUE_PREFIX: &str = "sweep.value.";
-
-/// A point as its logs describe it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PointInfo {
-    pub index: usize,
-    pub design: String,
-    /// The keys this point moves from the baseline (none: the baseline).
-    pub varied: Vec<String>,
-    /// Every axis's value at the point, as logged (`baseline` when unknown).
-    pub values: BTreeMap<String, String>,
-    /// The swept keys, in the order given.
-    pub axes: Vec<String>,
-}
-
-impl PointInfo {
-    /// The value of `key` at this point, as a number.
-    pub fn value(&self, key: &str) -> Option<f64> {
-        self.values.get(key)?.parse().ok()
-    }
-}
-
-fn split_list(s: Option<&String>) -> Vec<String> {
-    s.map(|s| {
-        s.split(',')
-            .filter(|k| !k.is_empty())
-            .map(String::from)
-            .collect()
-    })
-    .unwrap_or_default()
-}
+/// A point as its logs' run metadata describes it.
+pub type PointInfo = SweepMeta;
 
 /// The sweep point of a log (`None` outside a sweep).
 pub fn point_info(t: &TrialData) -> Option<PointInfo> {
-    let index = t.sweep.get(POINT)?.parse().ok()?;
-    Some(PointInfo {
-        index,
-        design: t.sweep.get(DESIGN).cloned().unwrap_or_default(),
-        varied: split_list(t.sweep.get(VARIED)),
-        values: t
-            .sweep
-            .iter()
-            .filter_map(|(k, v)| Some((k.strip_prefix(VALUE_PREFIX)?.to_string(), v.clone())))
-            .collect(),
-        axes: split_list(t.sweep.get(AXES)),
-    })
+    SweepMeta::from_entries(&t.sweep)
 }
 
 /// One point analysed.
@@ -189,7 +145,7 @@ fn robustness_rows(points: &[&SweepPoint], scope: &str) -> Vec<Robustness> {
 pub fn point_of_file(path: &Path) -> Option<usize> {
     let reader = graspcue_log::mcap_read::LogReader::open(path).ok()?;
     let run = reader.index().log_meta().run?;
-    run.extra.get(POINT)?.parse().ok()
+    SweepMeta::from_entries(&run.extra).map(|m| m.index)
 }
 
 /// The claims at one point, from its trials (all of one `sweep.point`); `None` for no trial.

@@ -400,7 +400,7 @@ impl TrialData {
             sweep: run
                 .extra
                 .iter()
-                .filter(|(k, _)| k.starts_with("sweep."))
+                .filter(|(k, _)| k.starts_with(graspcue_log::run_meta::SWEEP_PREFIX))
                 .map(|(k, v)| (k.clone(), v.clone()))
                 .collect(),
         })

@@ -31,6 +31,82 @@ pub const SCENARIO_TEXT: &str = "text";
 /// The scenario file name used when the log does not record one.
 pub const DEFAULT_SCENARIO_FILE: &str = "scenario.toml";
 
+/// Prefix of every run-metadata key of a sweep point (`graspcue study --sweep`).
+pub const SWEEP_PREFIX: &str = "sweep.";
+/// Run metadata key of a sweep point's index.
+pub const SWEEP_POINT: &str = "sweep.point";
+/// Run metadata key of the sweep's design (`one_at_a_time`, `grid`, `latin_hypercube`).
+pub const SWEEP_DESIGN: &str = "sweep.design";
+/// Run metadata key of the keys a point moves from the baseline, comma-separated (empty: the
+/// baseline of a one-at-a-time sweep).
+pub const SWEEP_VARIED: &str = "sweep.varied";
+/// Run metadata key of the swept keys in the order given, comma-separated.
+pub const SWEEP_AXES: &str = "sweep.axes";
+/// Prefix of each axis's value at the point (`sweep.value.operator.cue_compliance`;
+/// `baseline` when the value is not known).
+pub const SWEEP_VALUE_PREFIX: &str = "sweep.value.";
+
+/// A sweep point's entries of the record `graspcue`, typed (written by the recorder's sweep,
+/// read by the analysis).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SweepMeta {
+    pub index: usize,
+    pub design: String,
+    /// The keys this point moves from the baseline (none: the baseline).
+    pub varied: Vec<String>,
+    /// Every axis's value at the point, as written (`baseline` when unknown).
+    pub values: BTreeMap<String, String>,
+    /// The swept keys, in the order given.
+    pub axes: Vec<String>,
+}
+
+fn split_list(s: Option<&String>) -> Vec<String> {
+    s.map(|s| {
+        s.split(',')
+            .filter(|k| !k.is_empty())
+            .map(String::from)
+            .collect()
+    })
+    .unwrap_or_default()
+}
+
+impl SweepMeta {
+    /// The point of a log's run-metadata entries; `None` outside a sweep (no `sweep.point`,
+    /// or one that is not a count).
+    pub fn from_entries(entries: &BTreeMap<String, String>) -> Option<SweepMeta> {
+        Some(SweepMeta {
+            index: entries.get(SWEEP_POINT)?.parse().ok()?,
+            design: entries.get(SWEEP_DESIGN).cloned().unwrap_or_default(),
+            varied: split_list(entries.get(SWEEP_VARIED)),
+            values: entries
+                .iter()
+                .filter_map(|(k, v)| {
+                    Some((k.strip_prefix(SWEEP_VALUE_PREFIX)?.to_string(), v.clone()))
+                })
+                .collect(),
+            axes: split_list(entries.get(SWEEP_AXES)),
+        })
+    }
+
+    /// The run-metadata entries of this point.
+    pub fn to_entries(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        m.insert(SWEEP_DESIGN.into(), self.design.clone());
+        m.insert(SWEEP_POINT.into(), self.index.to_string());
+        m.insert(SWEEP_VARIED.into(), self.varied.join(","));
+        m.insert(SWEEP_AXES.into(), self.axes.join(","));
+        for (k, v) in &self.values {
+            m.insert(format!("{SWEEP_VALUE_PREFIX}{k}"), v.clone());
+        }
+        m
+    }
+
+    /// The value of `key` at this point, as a number (`None` when unknown).
+    pub fn value(&self, key: &str) -> Option<f64> {
+        self.values.get(key)?.parse().ok()
+    }
+}
+
 /// The record `graspcue`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct RunMeta {
@@ -197,5 +273,41 @@ mod tests {
         let scenario = meta.scenario.unwrap();
         assert_eq!(scenario.file_name(), DEFAULT_SCENARIO_FILE);
         assert_eq!(scenario.text, None);
+    }
+
+    #[test]
+    fn a_sweep_point_reads_back_and_other_logs_have_none() {
+        let m = SweepMeta {
+            index: 3,
+            design: "one_at_a_time".into(),
+            varied: vec!["operator.cue_compliance".into()],
+            values: BTreeMap::from([
+                ("operator.cue_compliance".into(), "0.25".into()),
+                ("policy.p7.kp_nm_per_rad".into(), "baseline".into()),
+            ]),
+            axes: vec![
+                "operator.cue_compliance".into(),
+                "policy.p7.kp_nm_per_rad".into(),
+            ],
+        };
+        let entries = m.to_entries();
+        assert!(entries.keys().all(|k| k.starts_with(SWEEP_PREFIX)));
+        assert_eq!(entries[SWEEP_POINT], "3");
+        assert_eq!(SweepMeta::from_entries(&entries), Some(m.clone()));
+        assert_eq!(m.value("operator.cue_compliance"), Some(0.25));
+        assert_eq!(m.value("policy.p7.kp_nm_per_rad"), None);
+        let baseline = SweepMeta {
+            varied: vec![],
+            ..m
+        };
+        assert_eq!(
+            SweepMeta::from_entries(&baseline.to_entries())
+                .unwrap()
+                .varied,
+            Vec::<String>::new()
+        );
+        assert_eq!(SweepMeta::from_entries(&BTreeMap::new()), None);
+        let bad = BTreeMap::from([(SWEEP_POINT.to_string(), "x".to_string())]);
+        assert_eq!(SweepMeta::from_entries(&bad), None);
     }
 }

@@ -19,6 +19,7 @@
 
 use crate::study::StudyScenario;
 use graspcue_log::overrides::{self, current_number, Number, OverrideError};
+use graspcue_log::run_meta::SweepMeta;
 use graspcue_log::scenario::Scenario;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -28,16 +29,6 @@ use std::path::{Path, PathBuf};
 
 /// The RNG stream of the Latin hypercube (the cameras and the operator use others).
 pub const LHS_STREAM: u64 = 0x5357_4545_50; // "SWEEP"
-
-/// Run-metadata keys of a swept trial.
-pub const META_POINT: &str = "sweep.point";
-pub const META_DESIGN: &str = "sweep.design";
-/// The keys varied at this point, comma-separated (empty: the baseline of a one-at-a-time sweep).
-pub const META_VARIED: &str = "sweep.varied";
-/// Prefix of each axis's value at the point (`sweep.value.operator.cue_compliance`).
-pub const META_VALUE_PREFIX: &str = "sweep.value.";
-/// The swept keys in the order given, comma-separated.
-pub const META_AXES: &str = "sweep.axes";
 
 /// The manifest written at the top of a sweep's output.
 pub const MANIFEST: &str = "sweep.csv";
@@ -105,29 +96,36 @@ impl Point {
         axes: &[Axis],
         baseline: &BTreeMap<String, Option<Number>>,
     ) -> BTreeMap<String, String> {
-        let mut m = BTreeMap::new();
-        m.insert(META_DESIGN.into(), design.as_str().into());
-        m.insert(META_POINT.into(), self.index.to_string());
-        m.insert(META_VARIED.into(), self.varied.join(","));
-        m.insert(
-            META_AXES.into(),
-            axes.iter()
-                .map(|a| a.key.as_str())
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        for a in axes {
-            let v = match self.values.iter().find(|(k, _)| *k == a.key) {
-                Some((_, v)) => v.to_string(),
-                None => baseline
-                    .get(&a.key)
-                    .copied()
-                    .flatten()
-                    .map_or("baseline".to_string(), |v| v.to_string()),
-            };
-            m.insert(format!("{META_VALUE_PREFIX}{}", a.key), v);
+        self.sweep_meta(design, axes, baseline).to_entries()
+    }
+
+    /// The point as its logs' run metadata describes it ([`SweepMeta`]).
+    pub fn sweep_meta(
+        &self,
+        design: Design,
+        axes: &[Axis],
+        baseline: &BTreeMap<String, Option<Number>>,
+    ) -> SweepMeta {
+        SweepMeta {
+            index: self.index,
+            design: design.as_str().into(),
+            varied: self.varied.clone(),
+            axes: axes.iter().map(|a| a.key.clone()).collect(),
+            values: axes
+                .iter()
+                .map(|a| {
+                    let v = match self.values.iter().find(|(k, _)| *k == a.key) {
+                        Some((_, v)) => v.to_string(),
+                        None => baseline
+                            .get(&a.key)
+                            .copied()
+                            .flatten()
+                            .map_or("baseline".to_string(), |v| v.to_string()),
+                    };
+                    (a.key.clone(), v)
+                })
+                .collect(),
         }
-        m
     }
 }
 
@@ -448,7 +446,7 @@ pub fn manifest_csv(
     }
     s.push('\n');
     for p in points {
-        let m = p.metadata(design, axes, baseline);
+        let m = p.sweep_meta(design, axes, baseline);
         s.push_str(&format!(
             "{},{},{},\"{}\"",
             p.index,
@@ -457,7 +455,7 @@ pub fn manifest_csv(
             p.varied.join(",")
         ));
         for a in axes {
-            let v = &m[&format!("{META_VALUE_PREFIX}{}", a.key)];
+            let v = &m.values[&a.key];
             s.push(',');
             if v != "baseline" {
                 s.push_str(v);
@@ -580,7 +578,7 @@ mod tests {
         assert_eq!(p[2].values[0].1, Number::Integer(3)); // 2.5 rounds to 3
         assert_eq!(p[4].values[0].1, Number::Float(1.0));
         let m = p[1].metadata(Design::OneAtATime, &axes, &base);
-        assert_eq!(m[META_VARIED], "k");
+        assert_eq!(m[graspcue_log::run_meta::SWEEP_VARIED], "k");
         assert_eq!(m["sweep.value.k"], "1");
         assert_eq!(m["sweep.value.f"], "2.0");
         let csv = manifest_csv(&p, Design::OneAtATime, &axes, &base);

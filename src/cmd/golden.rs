@@ -142,7 +142,7 @@ fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Resul
                 run_extra: run
                     .extra
                     .iter()
-                    .filter(|(k, _)| k.starts_with("sweep."))
+                    .filter(|(k, _)| k.starts_with(graspcue_log::run_meta::SWEEP_PREFIX))
                     .map(|(k, v)| (k.clone(), v.clone()))
                     .collect(),
             };
