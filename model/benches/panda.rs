@@ -12,8 +12,8 @@ mod states;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graspcue_model::panda::{
-    aba, crba, crba_fast, fk, fk_fast, forward_dynamics, frame_jacobian, frame_jacobian_into, ik,
-    rnea, rnea_fast, Data, FrameId, IkOptions, JointVector, Model,
+    aba, crba, fk, forward_dynamics, frame_jacobian, frame_jacobian_into, ik, reference, rnea,
+    Data, FrameId, IkOptions, JointVector, Model,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::hint::black_box;
@@ -123,8 +123,8 @@ fn shared(c: &mut Criterion) {
         black_box(&jac);
         data.world_from_frame[9].translation.x
     });
-    cycle(c, "shared/fk+jacobian_tcp_fast", &states, |s| {
-        fk_fast(&model, &mut data, &v(&s.q));
+    cycle(c, "shared/fk+jacobian_tcp_reference", &states, |s| {
+        reference::fk(&model, &mut data, &v(&s.q));
         frame_jacobian_into(&data, FrameId::Tcp, &mut jac);
         black_box(&jac);
         data.world_from_frame[9].translation.x
@@ -136,17 +136,20 @@ fn shared(c: &mut Criterion) {
     cycle(c, "shared/rnea", &states, |s| {
         rnea(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.qdd))
     });
-    cycle(c, "shared/rnea_fast", &states, |s| {
-        rnea_fast(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.qdd))
+    cycle(c, "shared/rnea_reference", &states, |s| {
+        reference::rnea(&model, &v(&s.q), &v(&s.qd), &v(&s.qdd))
     });
     cycle(c, "shared/crba", &states, |s| {
         crba(&model, &mut data, &v(&s.q))
     });
-    cycle(c, "shared/crba_fast", &states, |s| {
-        crba_fast(&model, &mut data, &v(&s.q))
+    cycle(c, "shared/crba_reference", &states, |s| {
+        reference::crba(&model, &v(&s.q))
     });
     cycle(c, "shared/forward_dynamics", &states, |s| {
         forward_dynamics(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.tau), None)
+    });
+    cycle(c, "shared/forward_dynamics_reference", &states, |s| {
+        reference::forward_dynamics(&model, &v(&s.q), &v(&s.qd), &v(&s.tau), None)
     });
     cycle(c, "shared/aba", &states, |s| {
         aba(&model, &mut data, &v(&s.q), &v(&s.qd), &v(&s.tau))

@@ -2,8 +2,8 @@
 
 use graspcue_model::panda::{
     self, aba, body_point_jacobian, body_points, coriolis, crba, fk, forward_dynamics,
-    frame_jacobian, friction, gravity, ik, ik_from, point_jacobian, potential_energy, rnea, Data,
-    FrameId, IkOptions, IkStatus, JointVector, Model, TcpKinematics, NQ,
+    frame_jacobian, friction, gravity, ik, ik_from, point_jacobian, potential_energy, reference,
+    rnea, Data, FrameId, IkOptions, IkStatus, JointVector, Model, TcpKinematics, NQ,
 };
 use graspcue_model::se3::{orientation_error, Transform};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -313,7 +313,10 @@ fn hand_adds_its_mass_to_link_7() {
 fn friction_follows_gaz_model() {
     let model = Model::panda_with_hand();
     // Zero at rest by construction; odd-ish and saturating towards ±phi1.
-    assert!(friction(&model, &JointVector::zeros()).amax() < 1e-15);
+    assert_eq!(
+        friction(&model, &JointVector::zeros()),
+        JointVector::zeros()
+    );
     let fast = friction(&model, &JointVector::repeat(50.0));
     for j in 0..NQ {
         let p = model.friction[j];
@@ -637,13 +640,15 @@ fn aba_of_the_bare_arm_and_at_rest() {
 }
 
 #[test]
-fn forward_dynamics_is_bit_identical_to_rnea_crba_and_nalgebras_cholesky() {
-    // forward_dynamics reuses RNEA's link transforms in CRBA and factors with linalg::Cholesky:
-    // the same operations as RNEA, CRBA and nalgebra's Cholesky one after the other.
+fn forward_dynamics_matches_the_reference_form_and_its_parts() {
+    // The CRBA + RNEA + Cholesky of forward_dynamics against the previous form (reference:
+    // 3×3 rotations, libm, nalgebra-order Cholesky) and against crba, rnea and nalgebra's
+    // Cholesky one after the other, with and without an added inertia.
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
     let mut rng = ChaCha8Rng::seed_from_u64(34);
-    for case in 0..5000 {
+    let mut worst = 0.0f64;
+    for case in 0..20_000 {
         let q = random_q(&model, &mut rng, 0.0);
         let qd = random_vec(&mut rng, 2.0);
         let tau = random_vec(&mut rng, 30.0);
@@ -652,8 +657,16 @@ fn forward_dynamics_is_bit_identical_to_rnea_crba_and_nalgebras_cholesky() {
             j.transpose() * j * 1.5
         });
         let got = forward_dynamics(&model, &mut data, &q, &qd, &tau, added.as_ref()).unwrap();
+        let m_fd = data.mass_matrix;
+        let bias_fd = data.bias;
+        let old = reference::forward_dynamics(&model, &q, &qd, &tau, added.as_ref()).unwrap();
+        let err = scaled_error(&got, &old);
+        worst = worst.max(err);
+        assert!(err <= 1e-12, "case {case}: {got} vs {old}");
         let bias = rnea(&model, &mut data, &q, &qd, &JointVector::zeros());
         let mut m = crba(&model, &mut data, &q);
+        assert_eq!(m_fd, m, "case {case}");
+        assert_eq!(bias_fd, bias, "case {case}");
         if let Some(a) = &added {
             m += a;
         }
@@ -661,50 +674,84 @@ fn forward_dynamics_is_bit_identical_to_rnea_crba_and_nalgebras_cholesky() {
             .cholesky()
             .unwrap()
             .solve(&(tau - bias - friction(&model, &qd)));
-        let same = got
-            .iter()
-            .zip(want.iter())
-            .all(|(a, b)| a.to_bits() == b.to_bits());
-        assert!(same, "case {case}: {got} vs {want}");
-        assert_eq!(data.bias, bias);
+        assert!(
+            scaled_error(&got, &want) <= 1e-12,
+            "case {case}: {got} vs {want}"
+        );
     }
+    eprintln!(
+        "forward_dynamics vs reference::forward_dynamics: largest scaled difference {worst:e}"
+    );
 }
 
 #[test]
-fn crba_fast_matches_crba() {
+fn mass_cholesky_solves_as_nalgebras_and_refuses_what_it_refuses() {
+    let model = Model::panda_with_hand();
+    let mut data = Data::new(&model);
+    let mut rng = ChaCha8Rng::seed_from_u64(39);
+    let mut worst = 0.0f64;
+    for case in 0..20_000 {
+        let q = random_q(&model, &mut rng, 0.0);
+        let mut m = crba(&model, &mut data, &q);
+        match case % 4 {
+            1 => {
+                let j = nalgebra::SMatrix::<f64, 3, 7>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                m += j.transpose() * j * 1.5;
+            }
+            2 if case % 40 == 2 => m[(3, 3)] = -1.0,
+            3 if case % 400 == 3 => m[(5, 2)] = f64::NAN,
+            _ => {}
+        }
+        let b = random_vec(&mut rng, 50.0);
+        let ours = panda::MassCholesky::new(&m);
+        let theirs = m.cholesky();
+        assert_eq!(ours.is_some(), theirs.is_some(), "case {case}: {m}");
+        if let (Some(o), Some(t)) = (ours, theirs) {
+            let (x, y) = (o.solve(&b), t.solve(&b));
+            let err = scaled_error(&x, &y);
+            worst = worst.max(err);
+            assert!(err <= 1e-12, "case {case}: {x} vs {y}");
+            assert!(scaled_error(&(m * x), &b) <= 1e-11, "case {case}");
+        }
+    }
+    eprintln!("MassCholesky vs nalgebra's Cholesky: largest scaled difference {worst:e}");
+}
+
+#[test]
+fn crba_matches_the_reference_form() {
     for model in [Model::panda_with_hand(), Model::panda_arm_only()] {
         let mut data = Data::new(&model);
         let mut rng = ChaCha8Rng::seed_from_u64(35);
         let mut worst = 0.0f64;
         for _ in 0..20_000 {
             let q = random_q(&model, &mut rng, 0.0);
-            let fast = panda::crba_fast(&model, &mut data, &q);
-            assert_eq!(data.mass_matrix, fast);
             let m = crba(&model, &mut data, &q);
-            assert_eq!(fast, fast.transpose());
-            let err = (fast - m).amax() / m.amax();
+            assert_eq!(data.mass_matrix, m);
+            assert_eq!(m, m.transpose());
+            let old = reference::crba(&model, &q);
+            let err = (m - old).amax() / old.amax();
             worst = worst.max(err);
-            assert!(err <= 1e-14, "q {q}: {fast} vs {m}");
+            assert!(err <= 1e-14, "q {q}: {m} vs {old}");
         }
-        eprintln!("crba_fast vs crba: largest relative difference {worst:e}");
+        eprintln!("crba vs reference::crba: largest relative difference {worst:e}");
     }
 }
 
 #[test]
-fn fk_fast_matches_fk() {
+fn fk_matches_the_reference_form() {
     let model = Model::panda_with_hand();
     let mut data = Data::new(&model);
-    let mut fast = Data::new(&model);
+    let mut old = Data::new(&model);
     let mut rng = ChaCha8Rng::seed_from_u64(36);
     let mut worst = 0.0f64;
     for _ in 0..20_000 {
         let q = random_q(&model, &mut rng, 0.0);
         fk(&model, &mut data, &q);
-        panda::fk_fast(&model, &mut fast, &q);
+        reference::fk(&model, &mut old, &q);
         for (a, b) in data
             .world_from_frame
             .iter()
-            .zip(fast.world_from_frame.iter())
+            .zip(old.world_from_frame.iter())
         {
             let err = (a.rotation - b.rotation)
                 .amax()
@@ -713,25 +760,32 @@ fn fk_fast_matches_fk() {
             assert!(err <= 1e-15, "q {q}: {err:e}");
         }
     }
-    eprintln!("fk_fast vs fk: largest difference {worst:e}");
+    eprintln!("fk vs reference::fk: largest difference {worst:e}");
 }
 
 #[test]
-fn rnea_fast_matches_rnea() {
+fn rnea_coriolis_and_gravity_match_the_reference_form() {
     for model in [Model::panda_with_hand(), Model::panda_arm_only()] {
         let mut data = Data::new(&model);
         let mut rng = ChaCha8Rng::seed_from_u64(37);
         let mut worst = 0.0f64;
+        let zero = JointVector::zeros();
         for _ in 0..20_000 {
             let q = random_q(&model, &mut rng, 0.0);
             let qd = random_vec(&mut rng, 2.5);
             let qdd = random_vec(&mut rng, 20.0);
-            let fast = panda::rnea_fast(&model, &mut data, &q, &qd, &qdd);
-            let want = rnea(&model, &mut data, &q, &qd, &qdd);
-            let err = scaled_error(&fast, &want);
+            let got = rnea(&model, &mut data, &q, &qd, &qdd);
+            let want = reference::rnea(&model, &q, &qd, &qdd);
+            let err = scaled_error(&got, &want);
             worst = worst.max(err);
-            assert!(err <= 1e-14, "q {q} qd {qd} qdd {qdd}: {fast} vs {want}");
+            assert!(err <= 1e-14, "q {q} qd {qd} qdd {qdd}: {got} vs {want}");
+            let g = gravity(&model, &mut data, &q);
+            let g_old = reference::rnea(&model, &q, &zero, &zero);
+            assert!(scaled_error(&g, &g_old) <= 1e-14, "{g} vs {g_old}");
+            let c = coriolis(&model, &mut data, &q, &qd);
+            let c_old = reference::rnea(&model, &q, &qd, &zero) - g_old;
+            assert!(scaled_error(&c, &c_old) <= 1e-13, "{c} vs {c_old}");
         }
-        eprintln!("rnea_fast vs rnea: largest scaled difference {worst:e}");
+        eprintln!("rnea vs reference::rnea: largest scaled difference {worst:e}");
     }
 }

@@ -1,15 +1,22 @@
 //! Rigid-body dynamics of the arm (fixed base, modified DH link frames).
 //!
 //! `tau = M(q) qdd + c(q, qd) + g(q)` (friction separate, [`friction`]). RNEA follows Craig's
-//! outward/inward recursion in link frames; CRBA builds `M` from composite rigid bodies.
-//! The two are independent algorithms, cross-checked in the tests.
+//! outward/inward recursion in link frames; CRBA builds `M` from composite rigid bodies; ABA is
+//! Featherstone's articulated-body forward dynamics. They are independent algorithms,
+//! cross-checked in the tests (and against the previous forms in [`super::reference`]).
+//!
+//! All of them split each link transform as `parent_from_link = RotX(α) · Trans(a, 0, d) ·
+//! RotZ(q)` (the DH row with `TransZ(d)` moved before `RotZ(q)`, which it commutes with), so a
+//! change of frame is a planar rotation about z by `q`, a shift with two non-zero components
+//! and a planar rotation about x by `α`: no 3×3 or 6×6 matrix products. The joints' sines and
+//! cosines come from [`crate::trig::sin_cos_array`] (within 2⁻⁵³ of libm's, the seven angles in
+//! vector registers), the links' inertias about their own origins from the model (prepared once,
+//! [`Model::update_derived`]).
 
 use super::{Data, JointVector, MassMatrix, Model, NQ};
-use crate::linalg::Cholesky;
-use nalgebra::{Matrix3, Vector3};
 
 /// Recursive Newton–Euler inverse dynamics with the model's gravity:
-/// `tau = M qdd + c + g`. Fills `data.parent_from_link`.
+/// `tau = M qdd + c + g`.
 pub fn rnea(
     model: &Model,
     data: &mut Data,
@@ -17,23 +24,42 @@ pub fn rnea(
     qd: &JointVector,
     qdd: &JointVector,
 ) -> JointVector {
-    rnea_with_gravity(model, data, q, qd, qdd, &model.gravity_m_per_s2)
+    let _ = data;
+    let g = &model.gravity_m_per_s2;
+    rnea_with_gravity(model, q, qd, qdd, &[g.x, g.y, g.z])
 }
 
 /// Coriolis and centrifugal torques `c(q, qd) = C(q, qd) qd`: RNEA with zero gravity and qdd.
 pub fn coriolis(model: &Model, data: &mut Data, q: &JointVector, qd: &JointVector) -> JointVector {
-    rnea_with_gravity(model, data, q, qd, &JointVector::zeros(), &Vector3::zeros())
+    let _ = data;
+    rnea_with_gravity(model, q, qd, &JointVector::zeros(), &[0.0; 3])
 }
 
 /// Gravity torques `g(q)`: RNEA at rest.
 pub fn gravity(model: &Model, data: &mut Data, q: &JointVector) -> JointVector {
+    let _ = data;
     let zero = JointVector::zeros();
-    rnea_with_gravity(model, data, q, &zero, &zero, &model.gravity_m_per_s2)
+    let g = &model.gravity_m_per_s2;
+    rnea_with_gravity(model, q, &zero, &zero, &[g.x, g.y, g.z])
 }
 
-/// Joint friction torques of Gaz et al. 2019 at joint velocities `qd` (N·m).
+/// Joint friction torques of Gaz et al. 2019 at joint velocities `qd` (N·m):
+/// [`super::FrictionParams::torque`] of each joint, the seven exponentials by
+/// [`crate::trig::exp_array`] (within an ulp of libm's) and the offsets prepared once.
 pub fn friction(model: &Model, qd: &JointVector) -> JointVector {
-    JointVector::from_fn(|i, _| model.friction[i].torque(qd[i]))
+    avx2_dispatch!(friction_impl(model: &Model, qd: &JointVector) -> JointVector)
+}
+
+#[inline(always)]
+fn friction_impl(model: &Model, qd: &JointVector) -> JointVector {
+    let mut x = [0.0; 8];
+    for i in 0..NQ {
+        let f = &model.friction[i];
+        x[i] = -(f.phi2_s_per_rad * (qd[i] + f.phi3_rad_per_s));
+    }
+    let e = crate::trig::exp_array(&x);
+    let offset = model.friction_offset_nm();
+    JointVector::from_fn(|i, _| model.friction[i].phi1_nm / (1.0 + e[i]) - offset[i])
 }
 
 /// Potential energy `U(q) = -sum_i m_i g · p_ci` (J), whose gradient is `g(q)`.
@@ -47,80 +73,152 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &JointVector) -> f64 
         .sum()
 }
 
+/// `(sin q_i, cos q_i)` of the seven joints as two arrays of eight (the last one padding, the
+/// sine and cosine of 0).
+#[inline(always)]
+pub(super) fn joint_sin_cos(q: &JointVector) -> ([f64; 8], [f64; 8]) {
+    let mut x = [0.0; 8];
+    x[..NQ].copy_from_slice(q.as_slice());
+    crate::trig::sin_cos_array(&x)
+}
+
 fn rnea_with_gravity(
     model: &Model,
-    data: &mut Data,
     q: &JointVector,
     qd: &JointVector,
     qdd: &JointVector,
-    gravity: &Vector3<f64>,
+    gravity: &[f64; 3],
 ) -> JointVector {
-    avx2_dispatch!(rnea_with_gravity_impl(
+    avx2_dispatch!(rnea_impl(
         model: &Model,
-        data: &mut Data,
         q: &JointVector,
         qd: &JointVector,
         qdd: &JointVector,
-        gravity: &Vector3<f64>,
+        gravity: &[f64; 3],
     ) -> JointVector)
 }
 
 #[inline(always)]
-fn rnea_with_gravity_impl(
+fn rnea_impl(
     model: &Model,
-    data: &mut Data,
     q: &JointVector,
     qd: &JointVector,
     qdd: &JointVector,
-    gravity: &Vector3<f64>,
+    gravity: &[f64; 3],
 ) -> JointVector {
-    let z = Vector3::z();
-    // Outward recursion: velocities and accelerations in link frames.
-    let mut omega_prev = Vector3::zeros();
-    let mut omega_dot_prev = Vector3::zeros();
-    // The base accelerates upward at -g, which adds gravity to every link (Craig §6.5).
-    let mut v_dot_prev = -gravity;
-    for i in 0..NQ {
-        let x = model.dh[i].parent_from_link(q[i]);
-        data.parent_from_link[i] = x;
-        let rt = x.rotation.transpose();
-        let p = x.translation;
-        let omega_in = rt * omega_prev;
-        let omega = omega_in + z * qd[i];
-        let omega_dot = rt * omega_dot_prev + omega_in.cross(&(z * qd[i])) + z * qdd[i];
-        let v_dot =
-            rt * (omega_dot_prev.cross(&p) + omega_prev.cross(&omega_prev.cross(&p)) + v_dot_prev);
-        let link = &model.links[i];
-        let c = link.com_m;
-        let vc_dot = omega_dot.cross(&c) + omega.cross(&omega.cross(&c)) + v_dot;
-        data.force[i] = vc_dot * link.mass_kg;
-        let i_omega = link.inertia_com * omega;
-        data.moment[i] = link.inertia_com * omega_dot + omega.cross(&i_omega);
-        data.omega[i] = omega;
-        data.omega_dot[i] = omega_dot;
-        data.v_dot[i] = v_dot;
-        omega_prev = omega;
-        omega_dot_prev = omega_dot;
-        v_dot_prev = v_dot;
+    let (sn, cs) = joint_sin_cos(q);
+    rnea_core(model, &sn, &cs, qd, qdd, gravity)
+}
+
+/// RNEA from the joints' sines and cosines. Velocities and accelerations in link frames
+/// (Craig's recursion); each link's force and moment about its own origin,
+/// `f = m v̇ + ω̇ × h + ω × (ω × h)` and `n = I_O ω̇ + ω × I_O ω + h × v̇` (`h = m c`, `I_O` the
+/// inertia about the origin). Link 1 is special-cased: its parent (the base) does not move, and
+/// only the z component of its moment is a torque (nothing below it needs its force).
+#[inline(always)]
+fn rnea_core(
+    model: &Model,
+    sn: &[f64; 8],
+    cs: &[f64; 8],
+    qd: &JointVector,
+    qdd: &JointVector,
+    gravity: &[f64; 3],
+) -> JointVector {
+    let mut force = [[0.0; 3]; NQ];
+    let mut moment = [[0.0; 3]; NQ];
+    // Link 1: ω = qd₀ z, ω̇ = qdd₀ z; the base accelerates upward at -g, which adds gravity to
+    // every link (Craig §6.5): v̇ = RotZ(q₀)ᵀ RotX(α₀)ᵀ (-g).
+    let (sa, ca) = model.dh[0].sin_cos_alpha();
+    let g = [-gravity[0], -gravity[1], -gravity[2]];
+    let gi = [g[0], ca * g[1] + sa * g[2], ca * g[2] - sa * g[1]];
+    let mut vd = [
+        cs[0] * gi[0] + sn[0] * gi[1],
+        cs[0] * gi[1] - sn[0] * gi[0],
+        gi[2],
+    ];
+    let mut w = [0.0, 0.0, qd[0]];
+    let mut wd = [0.0, 0.0, qdd[0]];
+    let b0 = &model.origin_inertia()[0];
+    // n_z = (I_O ω̇)_z + (ω × I_O ω)_z + (h × v̇)_z, the middle term zero for ω along z.
+    let n0z = b0.i.zz * qdd[0] + (b0.h[0] * vd[1] - b0.h[1] * vd[0]);
+    for i in 1..NQ {
+        let (s, c) = (sn[i], cs[i]);
+        let row = &model.dh[i];
+        let (sa, ca) = row.sin_cos_alpha();
+        let (a, d) = (row.a_prev_m, row.d_m);
+        // Into the intermediate frame: RotX(α)ᵀ.
+        let rx_t = |v: &[f64; 3]| [v[0], ca * v[1] + sa * v[2], ca * v[2] - sa * v[1]];
+        let wi = rx_t(&w);
+        let wdi = rx_t(&wd);
+        let vdi = rx_t(&vd);
+        // v̇ of the link origin t = (a, 0, d): v̇ + ω̇ × t + ω × (ω × t).
+        let wt = [wi[1] * d, wi[2] * a - wi[0] * d, -wi[1] * a];
+        let wwt = cross(&wi, &wt);
+        let vdt = [
+            vdi[0] + wdi[1] * d + wwt[0],
+            vdi[1] + wdi[2] * a - wdi[0] * d + wwt[1],
+            vdi[2] - wdi[1] * a + wwt[2],
+        ];
+        // Into the link frame: RotZ(q)ᵀ.
+        let rz_t = |v: &[f64; 3]| [c * v[0] + s * v[1], c * v[1] - s * v[0], v[2]];
+        let w_in = rz_t(&wi);
+        let wd_in = rz_t(&wdi);
+        let v_dot = rz_t(&vdt);
+        // ω = ω_in + qd z, ω̇ = ω̇_in + ω_in × qd z + qdd z.
+        let omega = [w_in[0], w_in[1], w_in[2] + qd[i]];
+        let omega_dot = [
+            wd_in[0] + w_in[1] * qd[i],
+            wd_in[1] - w_in[0] * qd[i],
+            wd_in[2] + qdd[i],
+        ];
+        let b = &model.origin_inertia()[i];
+        let (m, h) = (b.m, &b.h);
+        let wh = cross(&omega, h);
+        let wwh = cross(&omega, &wh);
+        let wdh = cross(&omega_dot, h);
+        force[i] = [
+            m * v_dot[0] + wdh[0] + wwh[0],
+            m * v_dot[1] + wdh[1] + wwh[1],
+            m * v_dot[2] + wdh[2] + wwh[2],
+        ];
+        let iw = b.i.mul(&omega);
+        let iwd = b.i.mul(&omega_dot);
+        let wiw = cross(&omega, &iw);
+        let hv = cross(h, &v_dot);
+        moment[i] = [
+            iwd[0] + wiw[0] + hv[0],
+            iwd[1] + wiw[1] + hv[1],
+            iwd[2] + wiw[2] + hv[2],
+        ];
+        w = omega;
+        wd = omega_dot;
+        vd = v_dot;
     }
-    // Inward recursion: forces and moments, joint torques.
     let mut tau = JointVector::zeros();
-    let mut f_next = Vector3::zeros();
-    let mut n_next = Vector3::zeros();
-    for i in (0..NQ).rev() {
-        let c = model.links[i].com_m;
-        let (f_child, n_child) = if i + 1 < NQ {
-            let x = &data.parent_from_link[i + 1];
-            let f = x.rotation * f_next;
-            (f, x.rotation * n_next + x.translation.cross(&f))
-        } else {
-            (Vector3::zeros(), Vector3::zeros())
-        };
-        let f = data.force[i] + f_child;
-        let n = data.moment[i] + n_child + c.cross(&data.force[i]);
-        tau[i] = n.z;
-        f_next = f;
-        n_next = n;
+    let (mut f, mut n) = ([0.0; 3], [0.0; 3]);
+    for i in (1..NQ).rev() {
+        f = add(&force[i], &f);
+        n = add(&moment[i], &n);
+        tau[i] = n[2];
+        // Into the parent: RotZ(q), the shift n += t × f, RotX(α).
+        let (s, c) = (sn[i], cs[i]);
+        let row = &model.dh[i];
+        let (sa, ca) = row.sin_cos_alpha();
+        let (a, d) = (row.a_prev_m, row.d_m);
+        let f1 = [c * f[0] - s * f[1], s * f[0] + c * f[1], f[2]];
+        let n1 = [c * n[0] - s * n[1], s * n[0] + c * n[1], n[2]];
+        let n2 = [
+            n1[0] - d * f1[1],
+            n1[1] + d * f1[0] - a * f1[2],
+            n1[2] + a * f1[1],
+        ];
+        if i == 1 {
+            // Link 1 needs only the z moment.
+            tau[0] = n0z + (sa * n2[1] + ca * n2[2]);
+            break;
+        }
+        f = [f1[0], ca * f1[1] - sa * f1[2], sa * f1[1] + ca * f1[2]];
+        n = [n2[0], ca * n2[1] - sa * n2[2], sa * n2[1] + ca * n2[2]];
     }
     tau
 }
@@ -128,75 +226,152 @@ fn rnea_with_gravity_impl(
 /// Composite rigid body algorithm: the joint-space mass matrix `M(q)`, symmetric positive
 /// definite. Stored in `data.mass_matrix` and returned.
 ///
-/// Each composite body is kept as (mass, first moment `h = m c`, inertia about the frame
-/// origin) in its link frame, and folded into the parent with
-/// `I' = R I Rᵀ - m [p]×[p]× - [p]×[R h]× - [R h]×[p]×` (expanded without skew matrices).
+/// Composite bodies as 10 parameters (mass, first moment `h`, inertia about the link origin as
+/// [`Sym3`]); each fold into the parent and each step of a joint's force down the chain is a
+/// planar rotation about z, a shift by `(a, 0, d)` and a planar rotation about x. Link 1's
+/// composite is needed only for `M(0, 0)`, and a force's last step down only for its z moment.
 pub fn crba(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
     avx2_dispatch!(crba_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix)
 }
 
 #[inline(always)]
 fn crba_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
-    for i in 0..NQ {
-        data.parent_from_link[i] = model.dh[i].parent_from_link(q[i]);
-    }
-    crba_with_transforms(model, data)
-}
-
-/// [`crba`] from the `data.parent_from_link` of the configuration (as [`rnea`] leaves them).
-#[inline(always)]
-fn crba_with_transforms(model: &Model, data: &mut Data) -> MassMatrix {
-    for i in 0..NQ {
-        let link = &model.links[i];
-        let c = link.com_m;
-        data.composite_mass[i] = link.mass_kg;
-        data.composite_first_moment[i] = c * link.mass_kg;
-        // I_O = I_c - m [c]×[c]× = I_c + m (|c|² I - c cᵀ).
-        data.composite_inertia[i] = link.inertia_com
-            + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * link.mass_kg;
-    }
-    for i in (1..NQ).rev() {
-        let x = data.parent_from_link[i];
-        let m = data.composite_mass[i];
-        let rh = x.rotation * data.composite_first_moment[i];
-        let p = x.translation;
-        // With [a]×[b]× = b aᵀ - (a·b) I:
-        // -m[p]×[p]× - [p]×[Rh]× - [Rh]×[p]× = m(|p|² I - p pᵀ) + 2(p·Rh) I - Rh pᵀ - p Rhᵀ.
-        let inertia: Matrix3<f64> = x.rotation * data.composite_inertia[i] * x.rotation.transpose()
-            + Matrix3::identity() * (m * p.norm_squared() + 2.0 * p.dot(&rh))
-            - p * (p * m + rh).transpose()
-            - rh * p.transpose();
-        data.composite_mass[i - 1] += m;
-        data.composite_first_moment[i - 1] += rh + x.translation * m;
-        data.composite_inertia[i - 1] += inertia;
-    }
-    let z = Vector3::z();
-    for i in 0..NQ {
-        // Force of composite i moving with unit rate about its joint axis.
-        let mut f = z.cross(&data.composite_first_moment[i]);
-        let mut n = data.composite_inertia[i].column(2).into_owned();
-        data.mass_matrix[(i, i)] = n.z;
-        let mut j = i;
-        while j > 0 {
-            let x = &data.parent_from_link[j];
-            let f_parent = x.rotation * f;
-            n = x.rotation * n + x.translation.cross(&f_parent);
-            f = f_parent;
-            j -= 1;
-            data.mass_matrix[(i, j)] = n.z;
-            data.mass_matrix[(j, i)] = n.z;
-        }
-    }
+    let (sn, cs) = joint_sin_cos(q);
+    crba_core(model, &sn, &cs, &mut data.mass_matrix);
     data.mass_matrix
 }
 
-/// Forward dynamics: the joint accelerations of `(M(q) + added_inertia) qdd = tau - c(q, qd) -
-/// g(q) - friction(qd)`, with `M` from [`crba`] and `c + g` from one [`rnea`] at `qdd = 0`
-/// (the trial loop's integrator, semi-implicit Euler, calls this once per arm and tick).
-/// `added_inertia` is a symmetric positive semi-definite joint-space inertia carried along,
-/// e.g. the operator's hand mass `J_vᵀ m_h J_v`. `None` when the matrix is not positive definite
-/// (never for the Panda's identified parameters). Fills `data.mass_matrix` with `M(q)` alone and
-/// `data.bias` with `c + g`.
+#[inline(always)]
+fn crba_core(model: &Model, sn: &[f64; 8], cs: &[f64; 8], mm: &mut MassMatrix) {
+    let mut mass = [0.0; NQ];
+    let mut h = [[0.0; 3]; NQ];
+    let mut inertia = [Sym3::default(); NQ];
+    for i in 0..NQ {
+        let b = &model.origin_inertia()[i];
+        mass[i] = b.m;
+        h[i] = b.h;
+        inertia[i] = b.i;
+    }
+    for i in (1..NQ).rev() {
+        // Composite i is complete (every link beyond it folded in): its column of M first, then
+        // its fold into the parent (the two are independent, so their latencies overlap).
+        {
+            // The force of composite i turning at unit rate about its z axis: n = I e_z,
+            // f = e_z × h; its z moment at each joint below is M(i, j).
+            let b = &inertia[i];
+            mm[(i, i)] = b.zz;
+            let (mut nx, mut ny, mut nz) = (b.xz, b.yz, b.zz);
+            let (mut fx, mut fy, mut fz) = (-h[i][1], h[i][0], 0.0);
+            for j in (1..=i).rev() {
+                let (s, c) = (sn[j], cs[j]);
+                let row = &model.dh[j];
+                let (sa, ca) = row.sin_cos_alpha();
+                let (a, d) = (row.a_prev_m, row.d_m);
+                let (f1x, f1y) = (c * fx - s * fy, s * fx + c * fy);
+                let (n1x, n1y) = (c * nx - s * ny, s * nx + c * ny);
+                // n += t × f with t = (a, 0, d).
+                let n2y = n1y + d * f1x - a * fz;
+                let n2z = nz + a * f1y;
+                if j == 1 {
+                    // The last step: only the z moment.
+                    let z = sa * n2y + ca * n2z;
+                    mm[(i, 0)] = z;
+                    mm[(0, i)] = z;
+                    break;
+                }
+                let n2x = n1x - d * f1y;
+                fx = f1x;
+                (fy, fz) = (ca * f1y - sa * fz, sa * f1y + ca * fz);
+                nx = n2x;
+                (ny, nz) = (ca * n2y - sa * n2z, sa * n2y + ca * n2z);
+                mm[(i, j - 1)] = nz;
+                mm[(j - 1, i)] = nz;
+            }
+        }
+        let (s, c) = (sn[i], cs[i]);
+        let row = &model.dh[i];
+        let (sa, ca) = row.sin_cos_alpha();
+        let (a, d) = (row.a_prev_m, row.d_m);
+        let m = mass[i];
+        let [hx, hy, hz] = h[i];
+        let b = inertia[i];
+        // RotZ(q): R I Rᵀ and R h.
+        let mut r = b.rot_z(s, c);
+        let (h1x, h1y, h1z) = (c * hx - s * hy, s * hx + c * hy, hz);
+        // Shift by t = (a, 0, d): with g = h + m t / 2,
+        // I += 2 (g·t) 1 - (g tᵀ + t gᵀ), h += m t.
+        let (gx, gy, gz) = (h1x + 0.5 * m * a, h1y, h1z + 0.5 * m * d);
+        let (gxa, gzd) = (gx * a, gz * d);
+        r.xx += 2.0 * gzd;
+        r.yy += 2.0 * (gxa + gzd);
+        r.zz += 2.0 * gxa;
+        r.xy -= gy * a;
+        r.xz -= gx * d + gz * a;
+        r.yz -= gy * d;
+        // RotX(α): R I Rᵀ and R h.
+        let (x21, x22) = (sa * r.yy + ca * r.yz, sa * r.yz + ca * r.zz);
+        if i == 1 {
+            // Link 1's composite: only its zz (M(0, 0)).
+            inertia[0].zz += x21 * sa + x22 * ca;
+            break;
+        }
+        let (x11, x12) = (ca * r.yy - sa * r.yz, ca * r.yz - sa * r.zz);
+        let (h2x, h2y, h2z) = (h1x + m * a, h1y, h1z + m * d);
+        let p = &mut inertia[i - 1];
+        p.xx += r.xx;
+        p.xy += r.xy * ca - r.xz * sa;
+        p.xz += r.xy * sa + r.xz * ca;
+        p.yy += x11 * ca - x12 * sa;
+        p.yz += x11 * sa + x12 * ca;
+        p.zz += x21 * sa + x22 * ca;
+        let hp = &mut h[i - 1];
+        hp[0] += h2x;
+        hp[1] += ca * h2y - sa * h2z;
+        hp[2] += sa * h2y + ca * h2z;
+        mass[i - 1] += m;
+    }
+    mm[(0, 0)] = inertia[0].zz;
+}
+
+/// `M(q)` ([`crba`]) and `c(q, qd) + g(q)` ([`rnea`] at `qdd = 0`) on one evaluation of the
+/// joints' sines and cosines: what one step of an arm needs. Fills `data.mass_matrix` and
+/// `data.bias`.
+pub fn mass_matrix_and_bias(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+) -> (MassMatrix, JointVector) {
+    avx2_dispatch!(mass_matrix_and_bias_impl(
+        model: &Model,
+        data: &mut Data,
+        q: &JointVector,
+        qd: &JointVector,
+    ) -> (MassMatrix, JointVector))
+}
+
+#[inline(always)]
+fn mass_matrix_and_bias_impl(
+    model: &Model,
+    data: &mut Data,
+    q: &JointVector,
+    qd: &JointVector,
+) -> (MassMatrix, JointVector) {
+    let (sn, cs) = joint_sin_cos(q);
+    let g = &model.gravity_m_per_s2;
+    data.bias = rnea_core(model, &sn, &cs, qd, &JointVector::zeros(), &[g.x, g.y, g.z]);
+    crba_core(model, &sn, &cs, &mut data.mass_matrix);
+    (data.mass_matrix, data.bias)
+}
+
+/// Forward dynamics, what the trial loop integrates with: the joint accelerations of
+/// `(M(q) + added_inertia) qdd = tau - c(q, qd) - g(q) - friction(qd)`, with `M` and `c + g`
+/// from [`mass_matrix_and_bias`] and the solve of [`MassCholesky`]. `added_inertia` is a
+/// symmetric positive semi-definite joint-space inertia carried along, e.g. the operator's hand
+/// mass `J_vᵀ m_h J_v`. `None` when the matrix is not positive definite (never for the Panda's
+/// identified parameters). Fills `data.mass_matrix` with `M(q)` alone and `data.bias` with
+/// `c + g`. [`aba`] computes the same accelerations (friction and added inertia aside) by
+/// another algorithm.
 pub fn forward_dynamics(
     model: &Model,
     data: &mut Data,
@@ -224,31 +399,84 @@ fn forward_dynamics_impl(
     tau: &JointVector,
     added_inertia: Option<&MassMatrix>,
 ) -> Option<JointVector> {
-    let bias = rnea_with_gravity_impl(
-        model,
-        data,
-        q,
-        qd,
-        &JointVector::zeros(),
-        &model.gravity_m_per_s2,
-    );
-    data.bias = bias;
-    // RNEA left the link transforms of q in `data`: CRBA reuses them (the same values).
-    let mut m = crba_with_transforms(model, data);
+    let (mut m, bias) = mass_matrix_and_bias_impl(model, data, q, qd);
     if let Some(a) = added_inertia {
         m += a;
     }
     let rhs = tau - bias - friction(model, qd);
-    // nalgebra's Cholesky factor and solve, operation for operation (bit-identical, tested).
-    let chol = Cholesky::<NQ>::new(&m)?;
-    Some(chol.solve(&rhs))
+    Some(MassCholesky::new(&m)?.solve(&rhs))
+}
+
+/// The square-root-free Cholesky factorisation `M = L D Lᵀ` (`L` unit lower triangular, `D`
+/// diagonal and positive) of a 7×7 symmetric positive-definite matrix, its lower triangle read,
+/// and the solves with it. The pivots' reciprocals are kept, so the factor divides once per
+/// column and the solves only multiply.
+#[derive(Clone, Copy, Debug)]
+pub struct MassCholesky {
+    /// `l[i + NQ j] = L(i, j)` for `i > j`.
+    l: [f64; NQ * NQ],
+    /// `1 / D(j)`.
+    inv_d: [f64; NQ],
+}
+
+impl MassCholesky {
+    /// Factor `a`; `None` when a pivot is not positive (or NaN), i.e. when `a` is not positive
+    /// definite.
+    #[inline]
+    pub fn new(a: &MassMatrix) -> Option<MassCholesky> {
+        // w[i + NQ j] = L(i, j) D(j), the column before its scaling.
+        let mut w = [0.0; NQ * NQ];
+        w.copy_from_slice(a.as_slice());
+        let mut l = [0.0; NQ * NQ];
+        let mut inv_d = [0.0; NQ];
+        for j in 0..NQ {
+            for k in 0..j {
+                let f = l[j + NQ * k];
+                for i in j..NQ {
+                    w[i + NQ * j] -= f * w[i + NQ * k];
+                }
+            }
+            let pivot = w[j + NQ * j];
+            if !(pivot > 0.0) {
+                return None;
+            }
+            let r = 1.0 / pivot;
+            inv_d[j] = r;
+            for i in j + 1..NQ {
+                l[i + NQ * j] = w[i + NQ * j] * r;
+            }
+        }
+        Some(MassCholesky { l, inv_d })
+    }
+
+    /// Solve `A x = b`: `L y = b`, then `Lᵀ x = D⁻¹ y`.
+    #[inline]
+    pub fn solve(&self, b: &JointVector) -> JointVector {
+        let l = &self.l;
+        let mut x = [0.0; NQ];
+        x.copy_from_slice(b.as_slice());
+        for j in 0..NQ {
+            let y = x[j];
+            for i in j + 1..NQ {
+                x[i] -= y * l[i + NQ * j];
+            }
+        }
+        for j in (0..NQ).rev() {
+            let mut v = x[j] * self.inv_d[j];
+            for i in j + 1..NQ {
+                v -= l[i + NQ * j] * x[i];
+            }
+            x[j] = v;
+        }
+        JointVector::from_column_slice(&x)
+    }
 }
 
 /// Articulated-body algorithm (Featherstone, *Rigid Body Dynamics Algorithms*, Table 7.1):
 /// the rigid-body forward dynamics `qdd = M(q)⁻¹ (tau - c(q, qd) - g(q))` in three passes over
 /// the chain, O(n), without forming `M`. Friction is not included (pass `tau - friction(model,
-/// qd)` to match [`forward_dynamics`], which subtracts it). Not what the trial loop integrates
-/// (that is `forward_dynamics`' CRBA + Cholesky); the tests check the two agree to ~1e-12.
+/// qd)` to match [`forward_dynamics`], which subtracts it); the tests check the two agree to
+/// ~1e-12. What the slaves integrate with (`teleop::device`).
 ///
 /// Specialised for this chain of revolute joints about the z axis of modified-DH link frames.
 /// Spatial quantities are pairs of 3-vectors in the link frame (angular or moment about the link
@@ -257,8 +485,7 @@ fn forward_dynamics_impl(
 /// `A_zz`, and `I^a = I^A - U Uᵀ / D` has a zero row and column z. The link transform is split
 /// as `parent_from_link = RotX(α) · Trans(a, 0, d) · RotZ(q)` (`TransZ(d)` commutes with
 /// `RotZ(q)`), so each change of frame is a planar rotation about z, a shift with two non-zero
-/// components and a planar rotation about x: no 3×3 or 6×6 matrix products. The joint angles'
-/// sines and cosines come from [`crate::trig::sin_cos`] (libm's within 2⁻⁵³). Gravity enters as
+/// components and a planar rotation about x: no 3×3 or 6×6 matrix products. Gravity enters as
 /// the base accelerating at `-g`. The scratch lives in `data.aba`; nothing is allocated.
 pub fn aba(
     model: &Model,
@@ -284,14 +511,14 @@ fn aba_impl(
     qd: &JointVector,
     tau: &JointVector,
 ) -> JointVector {
+    let (sn_all, cs_all) = joint_sin_cos(q);
     let s = &mut data.aba;
     // Pass 1, outward: velocities, velocity-product accelerations c = v ×ₘ S qd, rigid-body
     // inertias and bias forces v ×* I v.
     let mut w_p = [0.0; 3];
     let mut v_p = [0.0; 3];
     for i in 0..NQ {
-        let (sn, cs) = crate::trig::sin_cos(q[i]);
-        s.sc[i] = (sn, cs);
+        let (sn, cs) = (sn_all[i], cs_all[i]);
         let row = &model.dh[i];
         let (sa, ca) = row.sin_cos_alpha();
         let (a, d) = (row.a_prev_m, row.d_m);
@@ -314,19 +541,9 @@ fn aba_impl(
         ];
         let v = [cs * vi[0] + sn * vi[1], cs * vi[1] - sn * vi[0], vi[2]];
         s.c[i] = [w[1] * qd[i], -w[0] * qd[i], v[1] * qd[i], -v[0] * qd[i]];
-        // Rigid-body inertia about the link origin: A = I_c + m (|c|² 1 - c cᵀ), B = [h]×,
-        // C = m 1, h = m c.
-        let link = &model.links[i];
-        let (m, c, ic) = (link.mass_kg, link.com_m, &link.inertia_com);
-        let h = [m * c.x, m * c.y, m * c.z];
-        let ia = Sym3 {
-            xx: ic[(0, 0)] + m * (c.y * c.y + c.z * c.z),
-            yy: ic[(1, 1)] + m * (c.x * c.x + c.z * c.z),
-            zz: ic[(2, 2)] + m * (c.x * c.x + c.y * c.y),
-            xy: ic[(0, 1)] - m * c.x * c.y,
-            xz: ic[(0, 2)] - m * c.x * c.z,
-            yz: ic[(1, 2)] - m * c.y * c.z,
-        };
+        // Rigid-body inertia about the link origin: A = I_O, B = [h]×, C = m 1, h = m c.
+        let b = &model.origin_inertia()[i];
+        let (m, h, ia) = (b.m, b.h, b.i);
         // Momentum: L = A w + h × v, P = m v - h × w; bias: (w × L + v × P, w × P).
         let hv = cross(&h, &v);
         let hw = cross(&h, &w);
@@ -405,7 +622,7 @@ fn aba_impl(
             s.pf[i][2] + b2[0][2] * cx + b2[1][2] * cy + c2.xz * lx + c2.yz * ly + ul[2] * ud,
         ];
         // Into the parent, 1: RotZ(q), M -> R M Rᵀ.
-        let (sn, cs) = s.sc[i];
+        let (sn, cs) = (sn_all[i], cs_all[i]);
         let (u0, u1) = (cs * a2[0] - sn * a2[1], cs * a2[1] - sn * a2[2]);
         let (w0, w1) = (sn * a2[0] + cs * a2[1], sn * a2[1] + cs * a2[2]);
         let a3 = Sym3 {
@@ -507,7 +724,7 @@ fn aba_impl(
     let mut a_ang = [0.0; 3];
     let mut a_lin = [-g.x, -g.y, -g.z];
     for i in 0..NQ {
-        let (sn, cs) = s.sc[i];
+        let (sn, cs) = (sn_all[i], cs_all[i]);
         let row = &model.dh[i];
         let (sa, ca) = row.sin_cos_alpha();
         let (a, d) = (row.a_prev_m, row.d_m);
@@ -632,235 +849,6 @@ impl Sym3 {
     }
 }
 
-/// [`crba`] specialised for this chain, to the last few ulps of it (not bit-identical, so the
-/// recorder keeps [`crba`]; the tests compare the two).
-///
-/// Composite bodies as 10 parameters (mass, first moment, inertia about the link origin as
-/// [`Sym3`]), no 3×3 or 6×6 matrix products: `parent_from_link = RotX(α) · Trans(a, 0, d) ·
-/// RotZ(q)` (the DH row with `TransZ(d)` moved before `RotZ(q)`, which it commutes with), so
-/// each fold into the parent and each step of a joint's force down the chain is a planar
-/// rotation about z by `q`, a shift by `(a, 0, d)` and a planar rotation about x by `α`; and
-/// [`crate::trig::sin_cos`] instead of libm's. Fills and returns `data.mass_matrix`.
-pub fn crba_fast(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
-    avx2_dispatch!(crba_fast_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix)
-}
-
-#[inline(always)]
-fn crba_fast_impl(model: &Model, data: &mut Data, q: &JointVector) -> MassMatrix {
-    let mut sc = [(0.0, 0.0); NQ];
-    let mut mass = [0.0; NQ];
-    let mut h = [[0.0; 3]; NQ];
-    let mut inertia = [Sym3::default(); NQ];
-    for i in 0..NQ {
-        sc[i] = crate::trig::sin_cos(q[i]);
-        let link = &model.links[i];
-        let (m, c, ic) = (link.mass_kg, link.com_m, &link.inertia_com);
-        mass[i] = m;
-        h[i] = [m * c.x, m * c.y, m * c.z];
-        // I_O = I_c + m (|c|² 1 - c cᵀ).
-        inertia[i] = Sym3 {
-            xx: ic[(0, 0)] + m * (c.y * c.y + c.z * c.z),
-            yy: ic[(1, 1)] + m * (c.x * c.x + c.z * c.z),
-            zz: ic[(2, 2)] + m * (c.x * c.x + c.y * c.y),
-            xy: ic[(0, 1)] - m * c.x * c.y,
-            xz: ic[(0, 2)] - m * c.x * c.z,
-            yz: ic[(1, 2)] - m * c.y * c.z,
-        };
-    }
-    for i in (1..NQ).rev() {
-        let (s, c) = sc[i];
-        let row = &model.dh[i];
-        let (sa, ca) = row.sin_cos_alpha();
-        let (a, d) = (row.a_prev_m, row.d_m);
-        let m = mass[i];
-        let [hx, hy, hz] = h[i];
-        let b = inertia[i];
-        // RotZ(q): R I Rᵀ and R h.
-        let (u0, u1) = (c * b.xx - s * b.xy, c * b.xy - s * b.yy);
-        let (w0, w1) = (s * b.xx + c * b.xy, s * b.xy + c * b.yy);
-        let mut r = Sym3 {
-            xx: u0 * c - u1 * s,
-            xy: u0 * s + u1 * c,
-            yy: w0 * s + w1 * c,
-            xz: c * b.xz - s * b.yz,
-            yz: s * b.xz + c * b.yz,
-            zz: b.zz,
-        };
-        let (h1x, h1y, h1z) = (c * hx - s * hy, s * hx + c * hy, hz);
-        // Shift by t = (a, 0, d): with g = h + m t / 2,
-        // I += 2 (g·t) 1 - (g tᵀ + t gᵀ), h += m t.
-        let (gx, gy, gz) = (h1x + 0.5 * m * a, h1y, h1z + 0.5 * m * d);
-        let (gxa, gzd) = (gx * a, gz * d);
-        r.xx += 2.0 * gzd;
-        r.yy += 2.0 * (gxa + gzd);
-        r.zz += 2.0 * gxa;
-        r.xy -= gy * a;
-        r.xz -= gx * d + gz * a;
-        r.yz -= gy * d;
-        let (h2x, h2y, h2z) = (h1x + m * a, h1y, h1z + m * d);
-        // RotX(α): R I Rᵀ and R h.
-        let (x11, x12) = (ca * r.yy - sa * r.yz, ca * r.yz - sa * r.zz);
-        let (x21, x22) = (sa * r.yy + ca * r.yz, sa * r.yz + ca * r.zz);
-        let p = &mut inertia[i - 1];
-        p.xx += r.xx;
-        p.xy += r.xy * ca - r.xz * sa;
-        p.xz += r.xy * sa + r.xz * ca;
-        p.yy += x11 * ca - x12 * sa;
-        p.yz += x11 * sa + x12 * ca;
-        p.zz += x21 * sa + x22 * ca;
-        let hp = &mut h[i - 1];
-        hp[0] += h2x;
-        hp[1] += ca * h2y - sa * h2z;
-        hp[2] += sa * h2y + ca * h2z;
-        mass[i - 1] += m;
-    }
-    let mm = &mut data.mass_matrix;
-    for i in 0..NQ {
-        // The force of composite i turning at unit rate about its z axis: n = I e_z,
-        // f = e_z × h; its z moment at each joint below is M(i, j).
-        let b = &inertia[i];
-        mm[(i, i)] = b.zz;
-        let (mut nx, mut ny, mut nz) = (b.xz, b.yz, b.zz);
-        let (mut fx, mut fy, mut fz) = (-h[i][1], h[i][0], 0.0);
-        for j in (1..=i).rev() {
-            let (s, c) = sc[j];
-            let row = &model.dh[j];
-            let (sa, ca) = row.sin_cos_alpha();
-            let (a, d) = (row.a_prev_m, row.d_m);
-            let (f1x, f1y) = (c * fx - s * fy, s * fx + c * fy);
-            let (n1x, n1y) = (c * nx - s * ny, s * nx + c * ny);
-            // n += t × f with t = (a, 0, d).
-            let n2x = n1x - d * f1y;
-            let n2y = n1y + d * f1x - a * fz;
-            let n2z = nz + a * f1y;
-            fx = f1x;
-            (fy, fz) = (ca * f1y - sa * fz, sa * f1y + ca * fz);
-            nx = n2x;
-            (ny, nz) = (ca * n2y - sa * n2z, sa * n2y + ca * n2z);
-            mm[(i, j - 1)] = nz;
-            mm[(j - 1, i)] = nz;
-        }
-    }
-    data.mass_matrix
-}
-
-/// [`rnea`] with each link transform split as in [`crba_fast`] (`RotX(α) · Trans(a, 0, d) ·
-/// RotZ(q)`: planar rotations and a sparse shift instead of 3×3 products) and
-/// [`crate::trig::sin_cos`]: ulp-close to [`rnea`] (tested), not bit-identical, so the recorder
-/// keeps [`rnea`]. The same recursion (Craig's, link frames, centre-of-mass form); does not
-/// fill `data.parent_from_link`.
-pub fn rnea_fast(
-    model: &Model,
-    data: &mut Data,
-    q: &JointVector,
-    qd: &JointVector,
-    qdd: &JointVector,
-) -> JointVector {
-    avx2_dispatch!(rnea_fast_impl(
-        model: &Model,
-        data: &mut Data,
-        q: &JointVector,
-        qd: &JointVector,
-        qdd: &JointVector,
-    ) -> JointVector)
-}
-
-#[inline(always)]
-fn rnea_fast_impl(
-    model: &Model,
-    _data: &mut Data,
-    q: &JointVector,
-    qd: &JointVector,
-    qdd: &JointVector,
-) -> JointVector {
-    let mut sc = [(0.0, 0.0); NQ];
-    let mut force = [[0.0; 3]; NQ];
-    let mut moment = [[0.0; 3]; NQ];
-    let mut w = [0.0; 3];
-    let mut wd = [0.0; 3];
-    let g = &model.gravity_m_per_s2;
-    let mut vd = [-g.x, -g.y, -g.z];
-    for i in 0..NQ {
-        let (sn, cs) = crate::trig::sin_cos(q[i]);
-        sc[i] = (sn, cs);
-        let row = &model.dh[i];
-        let (sa, ca) = row.sin_cos_alpha();
-        let (a, d) = (row.a_prev_m, row.d_m);
-        // Into the intermediate frame: RotX(α)ᵀ.
-        let rx_t = |v: &[f64; 3]| [v[0], ca * v[1] + sa * v[2], ca * v[2] - sa * v[1]];
-        let wi = rx_t(&w);
-        let wdi = rx_t(&wd);
-        let vdi = rx_t(&vd);
-        // v̇ of the link origin t = (a, 0, d): v̇ + ω̇ × t + ω × (ω × t).
-        let wt = [wi[1] * d, wi[2] * a - wi[0] * d, -wi[1] * a];
-        let wwt = cross(&wi, &wt);
-        let vdt = [
-            vdi[0] + wdi[1] * d + wwt[0],
-            vdi[1] + wdi[2] * a - wdi[0] * d + wwt[1],
-            vdi[2] - wdi[1] * a + wwt[2],
-        ];
-        // Into the link frame: RotZ(q)ᵀ.
-        let rz_t = |v: &[f64; 3]| [cs * v[0] + sn * v[1], cs * v[1] - sn * v[0], v[2]];
-        let w_in = rz_t(&wi);
-        let wd_in = rz_t(&wdi);
-        let v_dot = rz_t(&vdt);
-        // ω = ω_in + qd z, ω̇ = ω̇_in + ω_in × qd z + qdd z.
-        let omega = [w_in[0], w_in[1], w_in[2] + qd[i]];
-        let omega_dot = [
-            wd_in[0] + w_in[1] * qd[i],
-            wd_in[1] - w_in[0] * qd[i],
-            wd_in[2] + qdd[i],
-        ];
-        let link = &model.links[i];
-        let c = [link.com_m.x, link.com_m.y, link.com_m.z];
-        let wc = cross(&omega, &c);
-        let vc = add(&add(&cross(&omega_dot, &c), &cross(&omega, &wc)), &v_dot);
-        let m = link.mass_kg;
-        force[i] = [vc[0] * m, vc[1] * m, vc[2] * m];
-        let ic = &link.inertia_com;
-        let iw = [
-            ic[(0, 0)] * omega[0] + ic[(0, 1)] * omega[1] + ic[(0, 2)] * omega[2],
-            ic[(1, 0)] * omega[0] + ic[(1, 1)] * omega[1] + ic[(1, 2)] * omega[2],
-            ic[(2, 0)] * omega[0] + ic[(2, 1)] * omega[1] + ic[(2, 2)] * omega[2],
-        ];
-        let iwd = [
-            ic[(0, 0)] * omega_dot[0] + ic[(0, 1)] * omega_dot[1] + ic[(0, 2)] * omega_dot[2],
-            ic[(1, 0)] * omega_dot[0] + ic[(1, 1)] * omega_dot[1] + ic[(1, 2)] * omega_dot[2],
-            ic[(2, 0)] * omega_dot[0] + ic[(2, 1)] * omega_dot[1] + ic[(2, 2)] * omega_dot[2],
-        ];
-        // N + c × F (the moment about the link origin).
-        moment[i] = add(&add(&iwd, &cross(&omega, &iw)), &cross(&c, &force[i]));
-        w = omega;
-        wd = omega_dot;
-        vd = v_dot;
-    }
-    let mut tau = JointVector::zeros();
-    let (mut f, mut n) = ([0.0; 3], [0.0; 3]);
-    for i in (0..NQ).rev() {
-        f = add(&force[i], &f);
-        n = add(&moment[i], &n);
-        tau[i] = n[2];
-        if i == 0 {
-            break;
-        }
-        // Into the parent: RotZ(q), the shift n += t × f, RotX(α).
-        let (sn, cs) = sc[i];
-        let row = &model.dh[i];
-        let (sa, ca) = row.sin_cos_alpha();
-        let (a, d) = (row.a_prev_m, row.d_m);
-        let f1 = [cs * f[0] - sn * f[1], sn * f[0] + cs * f[1], f[2]];
-        let n1 = [cs * n[0] - sn * n[1], sn * n[0] + cs * n[1], n[2]];
-        let n2 = [
-            n1[0] - d * f1[1],
-            n1[1] + d * f1[0] - a * f1[2],
-            n1[2] + a * f1[1],
-        ];
-        f = [f1[0], ca * f1[1] - sa * f1[2], sa * f1[1] + ca * f1[2]];
-        n = [n2[0], ca * n2[1] - sa * n2[2], sa * n2[1] + ca * n2[2]];
-    }
-    tau
-}
-
 #[cfg(test)]
 mod avx2_tests {
     //! The AVX2 builds (what the public functions run on this CPU, when it has AVX2) against the
@@ -889,7 +877,7 @@ mod avx2_tests {
             let tau = JointVector::from_fn(|_, _| rng.random_range(-80.0..80.0));
             let g = model.gravity_m_per_s2;
             let a = rnea(&model, &mut d1, &q, &qd, &qdd);
-            let b = rnea_with_gravity_impl(&model, &mut d2, &q, &qd, &qdd, &g);
+            let b = rnea_impl(&model, &q, &qd, &qdd, &[g.x, g.y, g.z]);
             assert!(same(a.as_slice(), b.as_slice()), "rnea, case {case}");
             let a = crba(&model, &mut d1, &q);
             let b = crba_impl(&model, &mut d2, &q);
@@ -903,31 +891,17 @@ mod avx2_tests {
             let a = aba(&model, &mut d1, &q, &qd, &tau);
             let b = aba_impl(&model, &mut d2, &q, &qd, &tau);
             assert!(same(a.as_slice(), b.as_slice()), "aba, case {case}");
-            let a = crba_fast(&model, &mut d1, &q);
-            let b = crba_fast_impl(&model, &mut d2, &q);
-            assert!(same(a.as_slice(), b.as_slice()), "crba_fast, case {case}");
-            let a = rnea_fast(&model, &mut d1, &q, &qd, &qdd);
-            let b = rnea_fast_impl(&model, &mut d2, &q, &qd, &qdd);
-            assert!(same(a.as_slice(), b.as_slice()), "rnea_fast, case {case}");
-            for (fast, (f1, f2)) in [
-                (
-                    false,
-                    (
-                        kinematics::fk as fn(&Model, &mut Data, &JointVector),
-                        kinematics::fk_libm as fn(&Model, &mut Data, &JointVector),
-                    ),
-                ),
-                (true, (kinematics::fk_fast, kinematics::fk_trig)),
-            ] {
-                f1(&model, &mut d1, &q);
-                f2(&model, &mut d2, &q);
-                for (x, y) in d1.world_from_frame.iter().zip(d2.world_from_frame.iter()) {
-                    assert!(
-                        same(x.rotation.as_slice(), y.rotation.as_slice())
-                            && same(x.translation.as_slice(), y.translation.as_slice()),
-                        "fk (fast {fast}), case {case}"
-                    );
-                }
+            let a = friction(&model, &qd);
+            let b = friction_impl(&model, &qd);
+            assert!(same(a.as_slice(), b.as_slice()), "friction, case {case}");
+            kinematics::fk(&model, &mut d1, &q);
+            kinematics::fk_impl(&model, &mut d2, &q);
+            for (x, y) in d1.world_from_frame.iter().zip(d2.world_from_frame.iter()) {
+                assert!(
+                    same(x.rotation.as_slice(), y.rotation.as_slice())
+                        && same(x.translation.as_slice(), y.translation.as_slice()),
+                    "fk, case {case}"
+                );
             }
         }
     }

@@ -7,46 +7,41 @@ use nalgebra::{Isometry3, Matrix3, SMatrix, Vector3};
 /// Forward kinematics of every frame: fills `data.world_from_frame`.
 ///
 /// Modified DH (panda.md): `world_from_link_i = world_from_link_{i-1} · RotX(alpha) · TransX(a)
-/// · RotZ(q_i) · TransZ(d)`; then flange, hand and TCP as fixed transforms of link 7.
+/// · RotZ(q_i) · TransZ(d)`; then flange, hand and TCP as fixed transforms of link 7. The
+/// joints' sines and cosines come from [`crate::trig::sin_cos_array`] (within 2⁻⁵³ of libm's,
+/// all seven at once in vector registers).
 pub fn fk(model: &Model, data: &mut Data, q: &JointVector) {
-    avx2_dispatch!(fk_libm(model: &Model, data: &mut Data, q: &JointVector) -> ())
+    avx2_dispatch!(fk_impl(model: &Model, data: &mut Data, q: &JointVector) -> ())
 }
 
 #[inline(always)]
-pub(super) fn fk_libm(model: &Model, data: &mut Data, q: &JointVector) {
-    fk_with(model, data, q, f64::sin_cos)
+pub(super) fn fk_impl(model: &Model, data: &mut Data, q: &JointVector) {
+    let (sn, cs) = super::dynamics::joint_sin_cos(q);
+    fk_with(model, data, |i| (sn[i], cs[i]))
 }
 
-/// [`fk`] with [`crate::trig::sin_cos`] instead of libm's: within a few units of 2⁻⁵³ of [`fk`]
-/// (tested), not bit-identical, so the recorder keeps [`fk`].
-pub fn fk_fast(model: &Model, data: &mut Data, q: &JointVector) {
-    avx2_dispatch!(fk_trig(model: &Model, data: &mut Data, q: &JointVector) -> ())
-}
-
+/// [`fk`] with the joints' `(sin, cos)` from `sin_cos(i)`. Link 1's pose is its DH transform
+/// (the base frame is the world's), and the flange, hand and TCP come from link 7 each by one
+/// fixed transform (the model's `link7_from_*`, not a chain of three).
 #[inline(always)]
-pub(super) fn fk_trig(model: &Model, data: &mut Data, q: &JointVector) {
-    fk_with(model, data, q, crate::trig::sin_cos)
-}
-
-#[inline(always)]
-fn fk_with(model: &Model, data: &mut Data, q: &JointVector, sin_cos: impl Fn(f64) -> (f64, f64)) {
-    let mut world_from_prev = Transform::IDENTITY;
-    for i in 0..NQ {
-        world_from_prev = compose_dh(&world_from_prev, &model.dh[i], sin_cos(q[i]));
+pub(super) fn fk_with(model: &Model, data: &mut Data, sin_cos: impl Fn(usize) -> (f64, f64)) {
+    let mut world_from_prev = model.dh[0].parent_from_link_sin_cos(sin_cos(0));
+    data.world_from_frame[0] = world_from_prev;
+    for i in 1..NQ {
+        world_from_prev = compose_dh(&world_from_prev, &model.dh[i], sin_cos(i));
         data.world_from_frame[i] = world_from_prev;
     }
-    let world_from_flange = world_from_prev.compose(&model.link7_from_flange);
-    let world_from_hand = world_from_flange.compose(&model.flange_from_hand);
-    data.world_from_frame[7] = world_from_flange;
-    data.world_from_frame[8] = world_from_hand;
-    data.world_from_frame[9] = world_from_hand.compose(&model.hand_from_tcp);
+    let [link7_from_hand, link7_from_tcp] = model.link7_from_hand_tcp();
+    data.world_from_frame[7] = world_from_prev.compose(&model.link7_from_flange);
+    data.world_from_frame[8] = world_from_prev.compose(link7_from_hand);
+    data.world_from_frame[9] = world_from_prev.compose(link7_from_tcp);
 }
 
 /// `world_from_prev · RotX(α) TransX(a) RotZ(q) TransZ(d)` without forming the DH matrix:
 /// `A = R RotX(α)` touches columns 2 and 3, `A RotZ(q)` columns 1 and 2, and the translation is
 /// `t + R (a, -d sin α, d cos α)`.
 #[inline(always)]
-fn compose_dh(prev: &Transform, row: &super::DhRow, (s, c): (f64, f64)) -> Transform {
+pub(super) fn compose_dh(prev: &Transform, row: &super::DhRow, (s, c): (f64, f64)) -> Transform {
     let r = &prev.rotation;
     let (r1, r2, r3) = (r.column(0), r.column(1), r.column(2));
     let origin = row.origin_in_parent();

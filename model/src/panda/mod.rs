@@ -12,8 +12,11 @@
 //! - [`body_points`] and [`body_point_jacobian`] serve the collision cost of seed 000 §II.A;
 //! - [`ik`] solves a full TCP pose by damped least squares (see [`ik`] module);
 //! - [`rnea`], [`crba`], [`coriolis`], [`gravity`], [`friction`] are the rigid-body dynamics;
-//!   [`aba`] is the articulated-body forward dynamics (Featherstone), [`forward_dynamics`] the
-//!   CRBA + Cholesky form the trial loop integrates.
+//!   [`aba`] is the articulated-body forward dynamics (Featherstone, what the slaves integrate
+//!   with), [`forward_dynamics`] the CRBA + Cholesky form with an added joint-space inertia
+//!   (the Panda master's, with the operator's hand);
+//! - [`reference`] keeps the previous straightforward forms as test oracles and benchmark
+//!   baselines.
 //!
 //! The base frame is the robot's `panda_link0`: z up, gravity 9.81 m/s² along -z.
 
@@ -46,16 +49,17 @@ mod dynamics;
 mod geometry;
 pub mod ik;
 mod kinematics;
+pub mod reference;
 
 pub use dynamics::{
-    aba, coriolis, crba, crba_fast, forward_dynamics, friction, gravity, potential_energy, rnea,
-    rnea_fast,
+    aba, coriolis, crba, forward_dynamics, friction, gravity, mass_matrix_and_bias,
+    potential_energy, rnea, MassCholesky,
 };
 pub use geometry::{BodyPoint, HandBox, LinkCapsule};
 pub use ik::{ik, ik_from, IkOptions, IkResult, IkStatus, TcpKinematics};
 pub use kinematics::{
-    body_point_jacobian, body_points, fk, fk_fast, frame_jacobian, frame_jacobian_into,
-    point_jacobian, point_jacobian_into, tcp_pose,
+    body_point_jacobian, body_points, fk, frame_jacobian, frame_jacobian_into, point_jacobian,
+    point_jacobian_into, tcp_pose,
 };
 
 use crate::se3::Transform;
@@ -97,7 +101,12 @@ impl DhRow {
     /// `RotX(α) RotZ(q) = [[c, -s, 0], [cα s, cα c, -sα], [sα s, sα c, cα]]`.
     #[inline]
     pub fn parent_from_link(&self, q_rad: f64) -> Transform {
-        let (s, c) = q_rad.sin_cos();
+        self.parent_from_link_sin_cos(crate::trig::sin_cos(q_rad))
+    }
+
+    /// [`DhRow::parent_from_link`] from `(sin q, cos q)`.
+    #[inline(always)]
+    pub fn parent_from_link_sin_cos(&self, (s, c): (f64, f64)) -> Transform {
         let (sa, ca) = (self.sin_alpha, self.cos_alpha);
         Transform {
             rotation: Matrix3::new(c, -s, 0.0, ca * s, ca * c, -sa, sa * s, sa * c, ca),
@@ -177,6 +186,34 @@ impl Inertial {
     }
 }
 
+/// A link's inertia about its own origin, as the dynamics fold it: mass, first moment
+/// `h = m c`, and `I_O = I_c + m (|c|² 1 - c cᵀ)` (q-independent, prepared by
+/// [`Model::update_derived`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct OriginInertia {
+    pub(crate) m: f64,
+    pub(crate) h: [f64; 3],
+    pub(crate) i: dynamics::Sym3,
+}
+
+impl OriginInertia {
+    fn of(link: &Inertial) -> OriginInertia {
+        let (m, c, ic) = (link.mass_kg, link.com_m, &link.inertia_com);
+        OriginInertia {
+            m,
+            h: [m * c.x, m * c.y, m * c.z],
+            i: dynamics::Sym3 {
+                xx: ic[(0, 0)] + m * (c.y * c.y + c.z * c.z),
+                yy: ic[(1, 1)] + m * (c.x * c.x + c.z * c.z),
+                zz: ic[(2, 2)] + m * (c.x * c.x + c.y * c.y),
+                xy: ic[(0, 1)] - m * c.x * c.y,
+                xz: ic[(0, 2)] - m * c.x * c.z,
+                yz: ic[(1, 2)] - m * c.y * c.z,
+            },
+        }
+    }
+}
+
 /// Joint friction of Gaz et al. 2019 (Table I):
 /// `tau_f(dq) = phi1 / (1 + exp(-phi2 (dq + phi3))) - phi1 / (1 + exp(-phi2 phi3))`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,7 +227,14 @@ impl FrictionParams {
     pub fn torque(&self, dq_rad_per_s: f64) -> f64 {
         let s = |x: f64| 1.0 / (1.0 + (-x).exp());
         self.phi1_nm * s(self.phi2_s_per_rad * (dq_rad_per_s + self.phi3_rad_per_s))
-            - self.phi1_nm * s(self.phi2_s_per_rad * self.phi3_rad_per_s)
+            - self.offset_nm()
+    }
+
+    /// `phi1 / (1 + exp(-phi2 phi3))`: the sigmoid's value at rest, subtracted so that
+    /// `torque(0) = 0`.
+    pub fn offset_nm(&self) -> f64 {
+        let s = |x: f64| 1.0 / (1.0 + (-x).exp());
+        self.phi1_nm * s(self.phi2_s_per_rad * self.phi3_rad_per_s)
     }
 }
 
@@ -271,8 +315,17 @@ pub struct Model {
     pub ddq_max_rad_per_s2: JointVector,
     pub tau_max_nm: JointVector,
     /// Inertial parameters of links 1..7 as used by the dynamics. With the hand mounted,
-    /// link 7 includes the hand and fingers as one rigid body fixed to the flange.
+    /// link 7 includes the hand and fingers as one rigid body fixed to the flange. The dynamics
+    /// read them about each link's origin, prepared once: after changing them, call
+    /// [`Model::update_derived`].
     pub links: [Inertial; NQ],
+    /// `links` about each link's origin (mass, first moment, inertia), for the dynamics.
+    origin_inertia: [OriginInertia; NQ],
+    /// `link7_from_hand` and `link7_from_tcp`, for the kinematics.
+    link7_from_hand_tcp: [Transform; 2],
+    /// Each joint's friction at rest before the offset that makes it zero,
+    /// `phi1 / (1 + exp(-phi2 phi3))`, for [`friction`].
+    friction_offset_nm: [f64; NQ],
     /// Link 7 alone (Gaz et al.), without the hand; the URDF gives the hand its own link.
     pub link7_arm_only: Inertial,
     /// The hand (with fingers) in the hand frame, when mounted.
@@ -370,6 +423,9 @@ impl Model {
             ddq_max_rad_per_s2: jv([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
             tau_max_nm: jv([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]),
             links,
+            origin_inertia: [OriginInertia::default(); NQ],
+            link7_from_hand_tcp: [Transform::IDENTITY; 2],
+            friction_offset_nm: [0.0; NQ],
             link7_arm_only,
             hand,
             friction,
@@ -379,10 +435,39 @@ impl Model {
             hand_boxes: Vec::new(),
             finger_opening_m,
         };
+        model.update_derived();
         model.body_points = geometry::default_body_points(&model);
         model.link_capsules = geometry::default_link_capsules(&model);
         model.hand_boxes = geometry::hand_boxes(finger_opening_m);
         model
+    }
+
+    /// Recompute what the algorithms prepare once from the public fields (after changing
+    /// [`Model::links`], [`Model::friction`] or the fixed transforms of link 7).
+    pub fn update_derived(&mut self) {
+        self.origin_inertia = self.links.map(|l| OriginInertia::of(&l));
+        // Friction at rest before its offset, by the same operations as `friction`'s (so that
+        // `friction(0)` is exactly zero).
+        self.friction_offset_nm = [0.0; NQ];
+        let at_rest = dynamics::friction(self, &JointVector::zeros());
+        self.friction_offset_nm.copy_from_slice(at_rest.as_slice());
+        self.link7_from_hand_tcp = [self.link7_from_hand(), self.link7_from_tcp()];
+    }
+
+    #[inline(always)]
+    pub(crate) fn friction_offset_nm(&self) -> &[f64; NQ] {
+        &self.friction_offset_nm
+    }
+
+    #[inline(always)]
+    pub(crate) fn link7_from_hand_tcp(&self) -> &[Transform; 2] {
+        &self.link7_from_hand_tcp
+    }
+
+    /// The links' inertias about their own origins, as the dynamics use them.
+    #[inline(always)]
+    pub(crate) fn origin_inertia(&self) -> &[OriginInertia; NQ] {
+        &self.origin_inertia
     }
 
     /// `q_ready = [0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4]`.
@@ -461,16 +546,6 @@ fn hand_inertial(opening_m: f64) -> Inertial {
 pub struct Data {
     /// `world_from_frame[FrameId::index()]`, filled by [`fk`].
     pub world_from_frame: [Transform; FRAME_COUNT],
-    /// `parent_from_link` of joints 1..7, filled by the dynamics algorithms.
-    pub parent_from_link: [Transform; NQ],
-    pub(crate) omega: [Vector3<f64>; NQ],
-    pub(crate) omega_dot: [Vector3<f64>; NQ],
-    pub(crate) v_dot: [Vector3<f64>; NQ],
-    pub(crate) force: [Vector3<f64>; NQ],
-    pub(crate) moment: [Vector3<f64>; NQ],
-    pub(crate) composite_mass: [f64; NQ],
-    pub(crate) composite_first_moment: [Vector3<f64>; NQ],
-    pub(crate) composite_inertia: [Matrix3<f64>; NQ],
     /// The mass matrix computed by the last [`crba`] call.
     pub mass_matrix: MassMatrix,
     /// `c(q, qd) + g(q)` of the last [`forward_dynamics`] call.
@@ -482,8 +557,6 @@ pub struct Data {
 /// linear or force), the articulated-body inertia in 3×3 blocks `[[A, B], [Bᵀ, C]]`.
 #[derive(Clone, Debug)]
 pub(crate) struct AbaScratch {
-    /// `(sin q, cos q)`.
-    pub(crate) sc: [(f64, f64); NQ],
     /// Velocity-product acceleration `c = v × S qd`: (c_ang x, y, c_lin x, y); z parts are 0.
     pub(crate) c: [[f64; 4]; NQ],
     /// Articulated-body inertia blocks (`B` by rows).
@@ -504,7 +577,6 @@ impl AbaScratch {
         let v3 = [[0.0; 3]; NQ];
         let s = [dynamics::Sym3::default(); NQ];
         AbaScratch {
-            sc: [(0.0, 0.0); NQ],
             c: [[0.0; 4]; NQ],
             ia_a: s,
             ia_b: [[[0.0; 3]; 3]; NQ],
@@ -522,15 +594,6 @@ impl Data {
     pub fn new(_model: &Model) -> Data {
         Data {
             world_from_frame: [Transform::IDENTITY; FRAME_COUNT],
-            parent_from_link: [Transform::IDENTITY; NQ],
-            omega: [Vector3::zeros(); NQ],
-            omega_dot: [Vector3::zeros(); NQ],
-            v_dot: [Vector3::zeros(); NQ],
-            force: [Vector3::zeros(); NQ],
-            moment: [Vector3::zeros(); NQ],
-            composite_mass: [0.0; NQ],
-            composite_first_moment: [Vector3::zeros(); NQ],
-            composite_inertia: [Matrix3::zeros(); NQ],
             mass_matrix: MassMatrix::zeros(),
             bias: JointVector::zeros(),
             aba: AbaScratch::new(),

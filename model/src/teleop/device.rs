@@ -1,9 +1,12 @@
 //! The masters and the slave: dynamics laws and one integration step each.
 //!
 //! Every arm is integrated with semi-implicit Euler (`qd += dt qdd`, then `q += dt qd`) on
-//! `M(q) qdd = tau - c(q, qd) - g(q) - friction(qd)` ([`crate::panda::crba`] + Cholesky,
-//! [`crate::panda::rnea`] for `c + g`, Gaz friction). A joint that reaches its limit stops there
-//! (inelastic hard stop). Commanded torques are saturated at the Panda's `tau_max`.
+//! `M(q) qdd = tau - c(q, qd) - g(q) - friction(qd)` (Gaz friction), `M` and `c + g` from
+//! [`mass_matrix_and_bias`] (CRBA and RNEA) and the solve of [`MassCholesky`]. Where a computed
+//! torque `M qdd_c + c + g + friction` is applied unsaturated, the arm moves with the commanded
+//! acceleration `qdd_c` itself (what the solve gives, without its rounding), and the joint
+//! tracking needs no `M` at all: one [`rnea`] at `qdd_c`. A joint that reaches its limit stops
+//! there (inelastic hard stop). Commanded torques are saturated at the Panda's `tau_max`.
 //!
 //! - Panda master (seed 000): eq. (7) with the compensation of eq. (8): the controller applies
 //!   `tau_hat = c_hat + g_hat` (our RNEA at `qdd = 0`, so the estimate equals the model) plus the
@@ -20,7 +23,10 @@
 //!   `F_m = -F_s` (eq. (3)).
 
 use super::Vector6;
-use crate::panda::{crba, friction, rnea, Data, Jacobian, JointVector, MassMatrix, Model, NQ};
+use crate::panda::{
+    forward_dynamics, friction, mass_matrix_and_bias, rnea, Data, Jacobian, JointVector,
+    MassCholesky, MassMatrix, Model, NQ,
+};
 use crate::se3::orientation_error;
 use nalgebra::{Cholesky, Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
 
@@ -145,16 +151,16 @@ pub fn panda_master_step(
     joint_damping_nm_s_per_rad: f64,
     dt_secs: f64,
 ) -> Result<PandaMasterTorques, DynamicsError> {
-    let bias = rnea(model, data, &state.q, &state.qd, &JointVector::zeros());
+    let (m, bias) = mass_matrix_and_bias(model, data, &state.q, &state.qd);
     // Eq. (8)'s estimate from our RNEA, and the compliant controller's joint damping (part of
     // eq. (5)'s control torque, what makes the master "feel like a haptic device").
     let compensation =
         bias - state.qd * joint_damping_nm_s_per_rad + soft_limit_torque(model, &state.q);
     let hand = jac_tcp.transpose() * hand_wrench;
     let tau_motor = saturate(model, &(compensation + tau_info));
-    let m = crba(model, data, &state.q) + hand_inertia(jac_tcp, hand_mass_kg);
+    let m = m + hand_inertia(jac_tcp, hand_mass_kg);
     let rhs = tau_motor + hand - bias - friction(model, &state.qd);
-    let qdd = Cholesky::new(m)
+    let qdd = MassCholesky::new(&m)
         .ok_or_else(|| dyn_err("master", &state.q))?
         .solve(&rhs);
     integrate(model, state, &qdd, dt_secs);
@@ -181,8 +187,9 @@ impl Default for JointTracking {
 }
 
 /// One step of an arm tracking `desired` (the master under mirroring, or the post-grasp path)
-/// by computed torque: `tau = M (K_p e + K_d ed + qdd_ff) + c + g + friction`, saturated.
-/// Returns the applied torque.
+/// by computed torque: `tau = M (K_p e + K_d ed + qdd_ff) + c + g + friction` (one [`rnea`] at
+/// the commanded acceleration), saturated. Unsaturated, the arm moves with the commanded
+/// acceleration; saturated, with [`forward_dynamics`]'. Returns the applied torque.
 pub fn track_joints_step(
     model: &Model,
     data: &mut Data,
@@ -192,17 +199,19 @@ pub fn track_joints_step(
     gains: &JointTracking,
     dt_secs: f64,
 ) -> Result<JointVector, DynamicsError> {
-    let bias = rnea(model, data, &state.q, &state.qd, &JointVector::zeros());
-    let m = crba(model, data, &state.q);
     let fr = friction(model, &state.qd);
     let acc = (desired.q - state.q) * gains.kp_per_s2
         + (desired.qd - state.qd) * gains.kd_per_s
         + feed_forward_qdd;
     let acc = limit_rate(model, &state.qd, &acc, dt_secs);
-    let tau = saturate(model, &(m * acc + bias + fr));
-    let qdd = Cholesky::new(m)
-        .ok_or_else(|| dyn_err("slave", &state.q))?
-        .solve(&(tau - bias - fr));
+    let wanted = rnea(model, data, &state.q, &state.qd, &acc) + fr;
+    let tau = saturate(model, &wanted);
+    let qdd = if tau == wanted {
+        acc
+    } else {
+        forward_dynamics(model, data, &state.q, &state.qd, &tau, None)
+            .ok_or_else(|| dyn_err("slave", &state.q))?
+    };
     integrate(model, state, &qdd, dt_secs);
     Ok(tau)
 }
@@ -397,8 +406,7 @@ pub fn cartesian_slave_step(
     gains: &CartesianCoupling,
     dt_secs: f64,
 ) -> Result<JointVector, DynamicsError> {
-    let bias = rnea(model, data, &state.q, &state.qd, &JointVector::zeros());
-    let m = crba(model, data, &state.q);
+    let (m, bias) = mass_matrix_and_bias(model, data, &state.q, &state.qd);
     let posture = (q_rest - state.q) * gains.null_stiffness_nm_per_rad
         - state.qd * gains.null_damping_nm_s_per_rad;
     let null = match pseudo_inverse_transpose(jac_tcp) {
@@ -407,14 +415,19 @@ pub fn cartesian_slave_step(
     };
     let fr = friction(model, &state.qd);
     let mut tau = saturate(model, &(jac_tcp.transpose() * slave_wrench + bias + null));
-    let chol = Cholesky::new(m).ok_or_else(|| dyn_err("slave", &state.q))?;
+    let chol = MassCholesky::new(&m).ok_or_else(|| dyn_err("slave", &state.q))?;
     let mut qdd = chol.solve(&(tau - bias - fr));
     // The controller's rate limiter: a commanded motion beyond the Panda's joint velocity or
     // acceleration limits is replaced by the limited one, with the torque that makes it.
     let limited = limit_rate(model, &state.qd, &qdd, dt_secs);
     if limited != qdd {
-        tau = saturate(model, &(m * limited + bias + fr));
-        qdd = chol.solve(&(tau - bias - fr));
+        let wanted = m * limited + bias + fr;
+        tau = saturate(model, &wanted);
+        qdd = if tau == wanted {
+            limited
+        } else {
+            chol.solve(&(tau - bias - fr))
+        };
     }
     integrate(model, state, &qdd, dt_secs);
     Ok(tau)
@@ -459,7 +472,7 @@ pub fn impedance_device_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::panda::{fk, frame_jacobian, gravity, FrameId};
+    use crate::panda::{crba, fk, frame_jacobian, gravity, FrameId};
 
     #[test]
     fn compensated_master_at_rest_stays_at_rest() {
@@ -674,6 +687,144 @@ mod tests {
         // v = F t / m = 1 / 1.0; x ≈ t² F / 2m (semi-implicit Euler: + dt v / 2).
         assert!((s.velocity_m_per_s.x - 1.0).abs() < 1e-9);
         assert!((s.position_m.x - 0.5005).abs() < 1e-6, "{}", s.position_m.x);
+    }
+}
+
+#[cfg(test)]
+mod reference_tests {
+    //! The steps against the previous computation of the same laws: `M` and `c + g` from the
+    //! reference CRBA and RNEA, nalgebra's Cholesky for every solve.
+    use super::*;
+    use crate::panda::{fk, frame_jacobian, reference, FrameId};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn close(a: &JointVector, b: &JointVector, tol: f64) -> bool {
+        (a - b).amax() <= tol * b.amax().max(1.0)
+    }
+
+    #[test]
+    fn the_steps_match_the_crba_cholesky_form() {
+        let model = Model::panda_with_hand();
+        let mut data = Data::new(&model);
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        let dt = 1e-3;
+        let (mut saturated, mut limited) = (0, 0);
+        for case in 0..3000 {
+            let q = JointVector::from_fn(|i, _| {
+                rng.random_range(model.q_min_rad[i] + 0.1..model.q_max_rad[i] - 0.1)
+            });
+            let qd = JointVector::from_fn(|_, _| rng.random_range(-2.0..2.0));
+            let start = ArmState { q, qd };
+            let zero = JointVector::zeros();
+            let bias = reference::rnea(&model, &q, &qd, &zero);
+            let m = reference::crba(&model, &q);
+            let fr = friction(&model, &qd);
+            fk(&model, &mut data, &q);
+            let jac = frame_jacobian(&data, FrameId::Tcp);
+
+            // Joint tracking, far enough from the target that the torques often saturate.
+            let spread = if case % 2 == 0 { 0.02 } else { 0.5 };
+            let desired = ArmState {
+                q: q + JointVector::from_fn(|_, _| rng.random_range(-spread..spread)),
+                qd: JointVector::from_fn(|_, _| rng.random_range(-1.0..1.0)),
+            };
+            let gains = JointTracking::default();
+            let mut s = start;
+            let tau =
+                track_joints_step(&model, &mut data, &mut s, &desired, &zero, &gains, dt).unwrap();
+            let acc = limit_rate(
+                &model,
+                &qd,
+                &((desired.q - q) * gains.kp_per_s2 + (desired.qd - qd) * gains.kd_per_s),
+                dt,
+            );
+            let want_tau = saturate(&model, &(m * acc + bias + fr));
+            if want_tau != m * acc + bias + fr {
+                saturated += 1;
+            }
+            let qdd = m.cholesky().unwrap().solve(&(want_tau - bias - fr));
+            let mut w = start;
+            integrate(&model, &mut w, &qdd, dt);
+            assert!(
+                close(&tau, &want_tau, 1e-12),
+                "case {case}: {tau} vs {want_tau}"
+            );
+            assert!(
+                close(&s.qd, &w.qd, 1e-12),
+                "case {case}: {} vs {}",
+                s.qd,
+                w.qd
+            );
+            assert!(close(&s.q, &w.q, 1e-12), "case {case}");
+
+            // The Cartesian slave.
+            let wrench = Vector6::from_fn(|i, _| {
+                rng.random_range(-1.0..1.0) * if i < 3 { 60.0 } else { 6.0 }
+            });
+            let gains = CartesianCoupling::default();
+            let q_rest = Model::q_ready();
+            let mut s = start;
+            let tau = cartesian_slave_step(
+                &model, &mut data, &mut s, &jac, &wrench, &q_rest, &gains, dt,
+            )
+            .unwrap();
+            let posture = (q_rest - q) * gains.null_stiffness_nm_per_rad
+                - qd * gains.null_damping_nm_s_per_rad;
+            let jpt = pseudo_inverse_transpose(&jac).unwrap();
+            let null = posture - jac.transpose() * (jpt * posture);
+            let mut want_tau = saturate(&model, &(jac.transpose() * wrench + bias + null));
+            let chol = m.cholesky().unwrap();
+            let mut qdd = chol.solve(&(want_tau - bias - fr));
+            let lim = limit_rate(&model, &qd, &qdd, dt);
+            if lim != qdd {
+                limited += 1;
+                want_tau = saturate(&model, &(m * lim + bias + fr));
+                qdd = chol.solve(&(want_tau - bias - fr));
+            }
+            let mut w = start;
+            integrate(&model, &mut w, &qdd, dt);
+            assert!(
+                close(&tau, &want_tau, 1e-11),
+                "case {case}: {tau} vs {want_tau}"
+            );
+            assert!(
+                close(&s.qd, &w.qd, 1e-12),
+                "case {case}: {} vs {}",
+                s.qd,
+                w.qd
+            );
+
+            // The Panda master with the hand's inertia.
+            let tau_info = JointVector::from_fn(|_, _| rng.random_range(-3.0..3.0));
+            let mut s = start;
+            let out = panda_master_step(
+                &model, &mut data, &mut s, &jac, &tau_info, &wrench, 1.5, 1.0, dt,
+            )
+            .unwrap();
+            let compensation = bias - qd + soft_limit_torque(&model, &q);
+            let tau_motor = saturate(&model, &(compensation + tau_info));
+            let mh = m + hand_inertia(&jac, 1.5);
+            let qdd = mh
+                .cholesky()
+                .unwrap()
+                .solve(&(tau_motor + jac.transpose() * wrench - bias - fr));
+            let mut w = start;
+            integrate(&model, &mut w, &qdd, dt);
+            assert!(
+                close(&out.compensation, &compensation, 1e-12),
+                "case {case}"
+            );
+            assert!(
+                close(&s.qd, &w.qd, 1e-12),
+                "case {case}: {} vs {}",
+                s.qd,
+                w.qd
+            );
+        }
+        // Both branches of the steps were exercised.
+        assert!(saturated > 20 && saturated < 2900, "{saturated}");
+        assert!(limited > 100, "{limited}");
     }
 }
 

@@ -3,8 +3,9 @@
 //!
 //! - [`device`]: the two masters and the slave. A second Panda with joint mirroring and
 //!   dynamics compensation (seed 000 eqs. (5), (7), (8)); a 6-DoF impedance device with
-//!   Cartesian bilateral spring–damper coupling (seed 001 eqs. (1)–(3)); both arms integrated
-//!   with [`crate::panda::forward_dynamics`] (CRBA + Cholesky, RNEA for `c + g`, friction).
+//!   Cartesian bilateral spring–damper coupling (seed 001 eqs. (1)–(3)); the slaves integrated
+//!   with [`crate::panda::aba`] (RNEA for `c + g` and the computed torque), the Panda master
+//!   with [`crate::panda::crba`] + the hand's inertia + [`crate::panda::MassCholesky`].
 //! - [`cue`]: the cue policies as values ([`cue::Policy`]): P1 (none), P2–P6 (HG-1, [`hg1`]:
 //!   the gradient cue of eqs. (3)–(6) with eq. (12)'s projections, recomputed every tick) and
 //!   P7 (HG-2, seed 000 eqs. (9)–(11)), with the zone function and the repulsion shaping, and
