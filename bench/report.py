@@ -20,11 +20,6 @@ import sys
 import time
 
 
-# Issue 13's anchor for Pinocchio 4.1's FK + joint Jacobian on the machine its table was measured
-# on; with this run's Pinocchio figure it gives the speed factor F between the two machines.
-ISSUE_PINOCCHIO_FK_JACOBIAN_NS = 284.0
-
-
 def criterion_medians(root, prefix=""):
     """{full_id: median ns} of every benchmark under criterion's output directory."""
     out = {}
@@ -142,15 +137,11 @@ def cmd_render(work, crit_root, report_path):
       f"{machine['load']})")
     w(f"- {machine['rustc']}; {machine['cxx']}; Pinocchio {header['pinocchio']} (PyPI `pin`)")
     w(f"- Kernel: {machine['kernel']}")
-    pin_fkj = pin("fk_jacobian")
-    factor = None if pin_fkj is None else pin_fkj / ISSUE_PINOCCHIO_FK_JACOBIAN_NS
-    if factor is not None:
-        w(f"- **Speed of this machine against the one issue 13's figures come from**: Pinocchio's "
-          f"FK + joint Jacobian takes {fmt_ns(pin_fkj)} here against the issue's "
-          f"{ISSUE_PINOCCHIO_FK_JACOBIAN_NS:.0f} ns, so this machine is F = {factor:.2f}x slower "
-          "for the same compiled code. The absolute targets (µs, ms, real-time factors) were "
-          "set on the issue's machine; the last column of the second table divides our time by F "
-          "(a same-run anchor, not a guess) and checks the target on that.")
+    w("- **Absolute figures are this machine's.** The absolute targets (µs, ms, real-time "
+      "factors) were set on the issues' machine; no speed factor between the two machines is "
+      "applied (the issue's Pinocchio anchor is not a call this run can repeat exactly, issue "
+      "22), so the second table checks them as measured here, which is conservative only if "
+      "this machine is the slower one.")
     w("")
     w("## Method")
     w("")
@@ -175,25 +166,33 @@ def cmd_render(work, crit_root, report_path):
       "machine is shared, so the least disturbed round is the best estimate for both).")
     w("- Ratio = ours / Pinocchio (x86-64 build) from the same rounds. Below 1 we are faster.")
     w("")
-    w("## Rigid-body algorithms (issue 13, part 1)")
+    w("## Rigid-body algorithms (issue 13, part 1; targets of issue 22)")
     w("")
     w("| work | ours | Pinocchio (x86-64) | ratio | target | met? | Pinocchio (-march=native) | ratio |")
     w("|---|---|---|---|---|---|---|---|")
+    # Issue 22's targets: FK + TCP Jacobian against Pinocchio's cheapest route to the same pose
+    # and Jacobian (computeFrameJacobian), the dynamics against their namesakes, the forward
+    # dynamics the loop integrates with against ABA.
     rows = [
-        ("FK (every frame) + TCP Jacobian", "shared/fk+jacobian_tcp", "fk_jacobian", 0.35,
+        ("FK (every frame) + TCP Jacobian vs computeFrameJacobian", "shared/fk+jacobian_tcp",
+         "fk_frame_jacobian", 0.30, "computeFrameJacobian"),
+        ("FK (every frame) + TCP Jacobian vs computeJointJacobians + frames",
+         "shared/fk+jacobian_tcp", "fk_jacobian", 0.30,
          "computeJointJacobians + updateFramePlacements + getFrameJacobian"),
-        ("RNEA", "shared/rnea", "rnea", 0.30, "rnea"),
+        ("RNEA", "shared/rnea", "rnea", 0.25, "rnea"),
         ("CRBA (full M)", "shared/crba", "crba", 0.50, "crba (LOCAL; fills the upper triangle)"),
-        ("forward dynamics: forward_dynamics (CRBA + Cholesky, what the loop integrates) vs ABA",
-         "shared/forward_dynamics", "aba", 0.30, "aba"),
-        ("forward dynamics: our aba vs ABA", "shared/aba", "aba", 0.30, "aba"),
+        ("forward dynamics: forward_dynamics (CRBA + RNEA + L D Lᵀ + friction, what the loop "
+         "integrates with) vs ABA", "shared/forward_dynamics", "aba", 0.25, "aba"),
+        ("forward dynamics: our aba vs ABA (a cross-check, not used by the loop)", "shared/aba",
+         "aba", 0.25, "aba"),
     ]
-    for extra in sorted(k for k in ours_rounds[0] if k.startswith("shared/") and k.endswith("_fast")):
-        base = extra[: -len("_fast")]
+    for extra in sorted(k for k in ours_rounds[0]
+                        if k.startswith("shared/") and k.endswith("_reference")):
+        base = extra[: -len("_reference")]
         for label, key, pname, target, what in list(rows):
             if key == base:
-                rows.append((f"{label} — `{extra}` (ulp-close variant, not used by the recorder)",
-                             extra, pname, target, what))
+                rows.append((f"{label} — `{extra}` (the previous form, panda::reference, not "
+                             "used by the recorder)", extra, pname, target, what))
     met_rows = {}
     for label, key, pname, target, _what in rows:
         o = ours(key)
@@ -234,54 +233,36 @@ def cmd_render(work, crit_root, report_path):
 
     w("## HG-1, LoCoMo, HG-2, the recorder, verify (issue 13, parts 1 and 3)")
     w("")
-    w("| work | ours | anchor | ratio | target | met? | ours ÷ F (issue's machine): met? |")
-    w("|---|---|---|---|---|---|---|")
-
-    def scaled_time(ns, limit_ns):
-        if ns is None or factor is None:
-            return "—"
-        t = ns / factor
-        return f"{fmt_ns(t)}: {yes_no(t <= limit_ns)}"
-
-    def scaled_rtf(ns, target):
-        if ns is None or factor is None or target is None:
-            return "—"
-        rtf = 20e9 / (ns / factor)
-        return f"{rtf:.0f}x: {yes_no(rtf >= target)}"
+    w("| work | ours | anchor | ratio | target | met (this machine)? |")
+    w("|---|---|---|---|---|---|")
 
     hg1 = crit.get("hg1/50_samples_tick")
     w(f"| HG-1 full update (`hg1/50_samples_tick`: the 50-sample path continued by one tick's "
       f"IK, H and gradient) | {fmt_ns(hg1)} | seed 000: 0.2 s per update (5 Hz), a fixed number "
       f"from the seed's text | {'—' if hg1 is None else f'{hg1 / 0.2e9:.1e}'} | ≤ 50 µs | "
-      f"{yes_no(None if hg1 is None else hg1 <= 50e3)} | {scaled_time(hg1, 50e3)} |")
+      f"{yes_no(None if hg1 is None else hg1 <= 50e3)} |")
     for key, label in (("path_ik/50_samples_warm", "its IK part re-solved for a new grasp"),
                        ("cost/H+gradient/50_samples", "its cost part: H + gradient")):
         if key in crit:
-            w(f"| — {label} (`{key}`) | {fmt_ns(crit[key])} | | | | | |")
+            w(f"| — {label} (`{key}`) | {fmt_ns(crit[key])} | | | | |")
     lo_all = crit.get("locomo_generate/box_5000_all_points")
     rss = None
     rss_path = work / "locomo-peak-rss.json"
     if rss_path.exists():
         rss = json.loads(rss_path.read_text())["peak_rss_bytes"]
     rss_txt = "—" if rss is None else f"{rss / 1e6:.0f} MB peak RSS of the bench process"
-    lo_scaled = "—"
-    if lo_all is not None and factor is not None and rss is not None:
-        t = lo_all / factor
-        lo_scaled = f"{fmt_ns(t)}: {yes_no(t <= 150e6 and rss <= 100e6)}"
     w(f"| LoCoMo, 5,000-point box, every point a candidate (`locomo_generate/box_5000_all_points`) "
       f"| {fmt_ns(lo_all)}; {rss_txt} | the authors' C++: 67.9 s and 15.3 GB for a 2,008-point "
       f"box, out of memory at 5,000 (fixed numbers, as issue 13 cites them) | "
       f"{'—' if lo_all is None else f'{lo_all / 67.9e9:.1e} (on 2.5x the points)'} | ≤ 150 ms "
       f"and ≤ 100 MB | "
-      f"{yes_no(None if lo_all is None or rss is None else (lo_all <= 150e6 and rss <= 100e6))} | "
-      f"{lo_scaled} |")
+      f"{yes_no(None if lo_all is None or rss is None else (lo_all <= 150e6 and rss <= 100e6))} |")
     lo8 = crit.get("locomo_generate/box_5000_candidates_8mm")
     w(f"| LoCoMo, 5,000-point box, 8 mm candidates (`locomo_generate/box_5000_candidates_8mm`) | "
-      f"{fmt_ns(lo8)} | | | ≤ 15 ms | {yes_no(None if lo8 is None else lo8 <= 15e6)} | "
-      f"{scaled_time(lo8, 15e6)} |")
+      f"{fmt_ns(lo8)} | | | ≤ 15 ms | {yes_no(None if lo8 is None else lo8 <= 15e6)} |")
     hg2 = crit.get("cue/p7_tick")
     w(f"| HG-2 cue per tick (`cue/p7_tick`) | {fmt_ns(hg2)} | | | ≤ 2 µs | "
-      f"{yes_no(None if hg2 is None else hg2 <= 2e3)} | {scaled_time(hg2, 2e3)} |")
+      f"{yes_no(None if hg2 is None else hg2 <= 2e3)} |")
     for pid, target in (("p7", 200), ("p1", None), ("p2", 50)):
         t = crit.get(f"trial/{pid}_20s_full_logging")
         rtf = None if t is None else 20e9 / t
@@ -289,8 +270,7 @@ def cmd_render(work, crit_root, report_path):
           f"(`trial/{pid}_20s_full_logging`) | {fmt_ns(t)} = "
           f"{'—' if rtf is None else f'{rtf:.0f}x'} real time | | | "
           f"{'—' if target is None else f'≥ {target}x'} | "
-          f"{'—' if target is None else yes_no(None if rtf is None else rtf >= target)} | "
-          f"{scaled_rtf(t, target)} |")
+          f"{'—' if target is None else yes_no(None if rtf is None else rtf >= target)} |")
     dec_path = work / "decode.json"
     decoded = json.loads(dec_path.read_text()) if dec_path.exists() else []
     # Decoding alone, in-process (replay/benches/read.rs), against Python on the same file.
@@ -301,7 +281,7 @@ def cmd_render(work, crit_root, report_path):
         w(f"| reading: scan, stream and decode every message of `task2-p2-seed6.mcap` "
           f"(`read/decode_all`, {py_p2['messages']} messages) | {fmt_ns(dec_all)} | Python "
           f"`mcap-ros2-support` decoding every message: {py_p2['python_secs'] * 1e3:.0f} ms | "
-          f"{ratio:.1f}x faster | ≥ 20x | {yes_no(ratio >= 20)} | (a ratio: no scaling) |")
+          f"{ratio:.1f}x faster | ≥ 20x | {yes_no(ratio >= 20)} |")
     for row in decoded:
         name = pathlib.Path(row["file"]).name
         ratio = row["python_secs"] / row["verify_secs"]
@@ -310,7 +290,7 @@ def cmd_render(work, crit_root, report_path):
           f"{row['verify_secs'] * 1e3:.0f} ms (`dump`: {row['dump_secs'] * 1e3:.0f} ms) | "
           f"Python `mcap-ros2-support` decoding every message: "
           f"{row['python_secs'] * 1e3:.0f} ms | {ratio:.1f}x faster | ≥ 20x | "
-          f"{yes_no(ratio >= 20)} | (a ratio: no scaling) |")
+          f"{yes_no(ratio >= 20)} |")
     w("")
     w("`verify` is not a decoder: it re-plans the grasp pool (camera and LoCoMo, about 2 s here: "
       "the whole time of the grasp log's verify), recomputes FK for every `/tf`, every cue (P2: "

@@ -2,7 +2,7 @@
 //!
 //! [`Cholesky`] factors an N×N symmetric positive-definite matrix and solves with it:
 //! [`Cholesky6`] for `J Jᵀ` and `J Jᵀ + λ² I` of the IK and of eq. (4)'s `J⁺`, `Cholesky<7>` for
-//! the Panda's mass matrix in `panda::forward_dynamics`. It performs exactly the floating-point
+//! the Panda's mass matrix in `panda::reference::forward_dynamics`. It performs exactly the floating-point
 //! operations of nalgebra 0.34's `cholesky()` followed by `Cholesky::solve`, in the same order,
 //! so its results are bit-identical (the tests check this on random and rank-deficient matrices
 //! for N = 6 and 7); it only drops the generic code's dynamic views and bounds, which cost more
