@@ -137,6 +137,38 @@ fn each_point_runs_with_its_overrides_and_says_so_in_its_logs() {
         "point-000/task1-P1-seed1.mcap",
         "point-003/task1-P1-seed1.mcap"
     ));
+    // A point's plan is shared with the others (only trial sections differ): its logs' messages
+    // are those of `graspcue record` of the point's own scenario text, planned on its own.
+    let swept = d.join("point-003/task1-P7-seed1.mcap");
+    let own = dir("own-record");
+    std::fs::create_dir_all(&own).unwrap();
+    std::fs::write(own.join("task1.toml"), &text).unwrap();
+    let alone = own.join("alone.mcap");
+    let (code, out, err) = graspcue(&[
+        "record",
+        "--scenario",
+        own.join("task1.toml").to_str().unwrap(),
+        "--policy",
+        "P7",
+        "--seed",
+        "1",
+        "--out",
+        alone.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let messages = |p: &Path| {
+        let l = read_file(p).unwrap();
+        l.messages
+            .iter()
+            .map(|m| (l.topic_of(m).to_string(), m.log_time, m.data.clone()))
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (messages(&swept), messages(&alone));
+    assert_eq!(a.len(), b.len());
+    assert!(
+        a == b,
+        "a swept log's messages differ from the same trial recorded alone"
+    );
     // A swept log verifies from what it carries.
     let (code, out, err) = graspcue(&["verify", d.join("point-003").to_str().unwrap()]);
     assert_eq!(code, 0, "{out}{err}");

@@ -211,6 +211,18 @@ pub fn set_number(text: &str, key: &str, n: Number) -> Result<String, OverrideEr
     Ok(doc.to_string())
 }
 
+/// The scenario text without the top-level tables `names` (comments and layout of the rest
+/// kept): two texts that differ only inside those tables give the same result.
+pub fn without_tables(text: &str, names: &[&str]) -> Result<String, OverrideError> {
+    let mut doc: DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| OverrideError::Text(e.to_string()))?;
+    for n in names {
+        doc.as_table_mut().remove(n);
+    }
+    Ok(doc.to_string())
+}
+
 fn lookup<'a>(v: &'a toml::Value, segs: &[Seg]) -> Option<&'a toml::Value> {
     let mut cur = v;
     for s in segs {
@@ -383,6 +395,18 @@ mod tests {
         );
         assert_eq!(current_number(TEXT, "locomo.rho_m").unwrap(), None);
         assert_eq!(current_number(TEXT, "operator.nonsense").unwrap(), None);
+    }
+
+    #[test]
+    fn texts_that_differ_only_in_removed_tables_agree() {
+        let a = set_number(TEXT, "operator.cue_compliance", Number::Float(0.1)).unwrap();
+        let b = set_number(TEXT, "policy.p7.kp_nm_per_rad", Number::Float(2.0)).unwrap();
+        let strip = |t: &str| without_tables(t, &["operator", "policy"]).unwrap();
+        assert_eq!(strip(&a), strip(&b));
+        assert_eq!(strip(&a), strip(TEXT));
+        assert!(!strip(TEXT).contains("cue_compliance"));
+        let moved = set_number(TEXT, "objects[0].position_m[2]", Number::Float(0.05)).unwrap();
+        assert_ne!(strip(&moved), strip(TEXT));
     }
 
     #[test]

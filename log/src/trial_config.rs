@@ -109,6 +109,9 @@ use graspcue_model::teleop::operator::OperatorParams;
 use graspcue_model::teleop::{MasterKind, TrialParams};
 use serde::{Deserialize, Serialize};
 
+/// The top-level tables of the trial sections: what a trial reads and the grasp plan does not.
+pub const TRIAL_SECTIONS: [&str; 5] = ["trial", "master", "operator", "policy", "log"];
+
 /// How often the derived topics are written (joint states and cues are every tick).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LogRates {

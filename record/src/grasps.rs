@@ -49,6 +49,20 @@ pub fn class_costs(evaluations: &[Option<CandidateEvaluation>]) -> Vec<Option<f6
 }
 
 /// Run the cameras, LoCoMo and the post-grasp evaluation. `rng` is the run's one RNG.
+/// What a grasp plan depends on, as text: the scenario without its trial sections
+/// ([`graspcue_log::trial_config::TRIAL_SECTIONS`]). [`plan_grasps`] reads the scene, the
+/// cameras, LoCoMo's parameters, the task, the cost, the robot's start and the seed, never a
+/// trial section, so two scenarios with the same key (the points of a sweep over operator or
+/// policy keys) have the same plan for a seed, and a study plans it once. A text that does not
+/// parse keeps itself as its key (no sharing).
+pub fn plan_key(scenario: &Scenario) -> String {
+    graspcue_log::overrides::without_tables(
+        &scenario.text,
+        &graspcue_log::trial_config::TRIAL_SECTIONS,
+    )
+    .unwrap_or_else(|_| scenario.text.clone())
+}
+
 pub fn plan_grasps<R: Rng + ?Sized>(
     scenario: &Scenario,
     rng: &mut R,

@@ -4,10 +4,12 @@
 //! then repetitions, seed `seed0 + rep`), so a shard `K/N` (the trials whose position in the
 //! list is `K - 1` modulo `N`) is the same slice on every machine, and the shards of one study
 //! are disjoint and together complete. Trials of one (scenario, seed) share one grasp plan (the
-//! plan depends on nothing else), so every log is byte-identical whatever the number of threads,
-//! the shard split or the order in which trials finish.
+//! plan depends on nothing else), and so do the trials of scenarios that differ only in their
+//! trial sections ([`crate::grasps::plan_key`]: a sweep's points over operator or policy keys),
+//! so every log is byte-identical whatever the number of threads, the shard split or the order
+//! in which trials finish.
 
-use crate::grasps::{plan_grasps, GraspPlan};
+use crate::grasps::{plan_grasps, plan_key, GraspPlan};
 use crate::trial::{record_trial_with_plan, Outcome, RecordExtras, TrialResult};
 use crate::RecordError;
 use graspcue_log::scenario::Scenario;
@@ -127,12 +129,14 @@ pub fn run_study(
         std::fs::create_dir_all(&s.out)
             .map_err(|e| RecordError::Log(format!("{}: {e}", s.out.display())))?;
     }
-    // Group by (scenario, seed): one plan per group.
+    // Group by (plan key, seed): one plan per group, shared by the scenarios whose plans are
+    // the same (a sweep's points that change only trial sections).
+    let keys: Vec<String> = scenarios.iter().map(|s| plan_key(&s.scenario)).collect();
     let mut groups: Vec<Vec<&StudyTrial>> = Vec::new();
     for t in trials {
         match groups
             .iter_mut()
-            .find(|g| g[0].scenario == t.scenario && g[0].seed == t.seed)
+            .find(|g| keys[g[0].scenario] == keys[t.scenario] && g[0].seed == t.seed)
         {
             Some(g) => g.push(t),
             None => groups.push(vec![t]),
@@ -151,14 +155,16 @@ pub fn run_study(
                     return Ok(records);
                 }
                 let first = group[0];
-                let study_scenario = &scenarios[first.scenario];
-                let (scenario, path) = (&study_scenario.scenario, &study_scenario.path);
-                let plan: GraspPlan =
-                    plan_grasps(scenario, &mut ChaCha8Rng::seed_from_u64(first.seed))?;
+                let plan: GraspPlan = plan_grasps(
+                    &scenarios[first.scenario].scenario,
+                    &mut ChaCha8Rng::seed_from_u64(first.seed),
+                )?;
                 for t in group {
                     if stop.load(Ordering::Relaxed) {
                         break;
                     }
+                    let study_scenario = &scenarios[t.scenario];
+                    let (scenario, path) = (&study_scenario.scenario, &study_scenario.path);
                     let policy = scenario.trial.policy(t.policy).ok_or_else(|| {
                         RecordError::Scene(format!("policy {} is not available", t.policy))
                     })?;
