@@ -655,8 +655,13 @@ fn best_of_hg1(task: &str, best: &[&str], trials: &[&TrialData]) -> Claim {
         source: "seed 000",
         claim,
         result: format!(
-            "mean ranks over {} seeds (1 = fastest): {ranking}; Friedman χ² = {q:.2}, p = {p:.3}",
-            blocks.len()
+            "mean ranks over {} seeds (1 = fastest): {ranking}; Friedman χ² = {q:.2}, {}",
+            blocks.len(),
+            if p < 0.001 {
+                "p < 0.001".to_string()
+            } else {
+                format!("p = {p:.3}")
+            }
         ),
         verdict,
         caveat,
