@@ -99,15 +99,28 @@ pub fn summary(holds_share: Option<f64>) -> &'static str {
     }
 }
 
+/// Every claim the points have (the first of each id that passes `keep`), in the order of
+/// first appearance: a claim per task appears only at points whose task has trials, so no one
+/// point's list is the sweep's. Each point's own claim is then found by its id.
+fn claim_order<'a>(
+    points: impl Iterator<Item = &'a SweepPoint>,
+    keep: impl Fn(&Claim) -> bool,
+) -> Vec<&'a Claim> {
+    let mut firsts: Vec<&Claim> = Vec::new();
+    for c in points.flat_map(|p| &p.claims) {
+        if keep(c) && !firsts.iter().any(|f| f.id == c.id) {
+            firsts.push(c);
+        }
+    }
+    firsts
+}
+
 fn robustness_rows(points: &[&SweepPoint], scope: &str) -> Vec<Robustness> {
-    let Some(first) = points.first() else {
-        return Vec::new();
-    };
     let mut out = Vec::new();
-    for (i, c0) in first.claims.iter().enumerate() {
+    for c0 in claim_order(points.iter().copied(), |_| true) {
         let at: Vec<&Claim> = points
             .iter()
-            .filter_map(|p| p.claims.iter().find(|c| c.id == c0.id).or(p.claims.get(i)))
+            .filter_map(|p| p.claims.iter().find(|c| c.id == c0.id))
             .filter(|c| c.verdict != Verdict::NotTestable)
             .collect();
         let n = at.len();
@@ -237,7 +250,7 @@ pub fn summarize(
             })
             .collect();
         let mut series: Vec<EffectSeries> = Vec::new();
-        for c0 in points[0].claims.iter().filter(|c| c.effect.is_some()) {
+        for c0 in claim_order(points.iter(), |c| c.effect.is_some()) {
             let mut pts: Vec<(f64, f64, Option<(f64, f64)>)> = on_axis
                 .iter()
                 .filter_map(|p| {
@@ -462,6 +475,27 @@ mod tests {
         let rows = robustness_rows(&b, "b");
         assert_eq!(rows[0].holds_share, Some(0.5));
         assert_eq!(summary(Some(0.0)), "holds nowhere");
+        // A claim only some points have (a task with trials there) gets its row, over them.
+        let late = [
+            point(
+                0,
+                &[],
+                vec![claim("x", Verdict::Reproduced, Some((0.3, (0.1, 0.5))))],
+            ),
+            point(
+                1,
+                &["a"],
+                vec![
+                    claim("z", Verdict::Reproduced, None),
+                    claim("x", Verdict::Partly, Some((0.6, (0.4, 0.8)))),
+                ],
+            ),
+        ];
+        let rows = robustness_rows(&late.iter().collect::<Vec<_>>(), "all points");
+        let ids: Vec<&str> = rows.iter().map(|r| r.claim_id.as_str()).collect();
+        assert_eq!(ids, ["x", "z"]);
+        assert_eq!((rows[0].testable, rows[0].holds_share), (2, Some(0.5)));
+        assert_eq!((rows[1].testable, rows[1].holds_share), (1, Some(1.0)));
         assert_eq!(summary(None), "not testable");
     }
 }
