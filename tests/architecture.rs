@@ -75,14 +75,27 @@ fn workspace_dependencies_point_one_way() {
     };
     let allowed: BTreeMap<&str, &[&str]> = BTreeMap::from([
         ("graspcue-model", &[][..]),
+        // What a session is (the scenario and its grasp plan): domain, no file format.
+        ("graspcue-scenario", &["graspcue-model"][..]),
+        // Every file format; no scenario (the scenario text is metadata to it).
         ("graspcue-log", &["graspcue-model"][..]),
-        ("graspcue-record", &["graspcue-model", "graspcue-log"][..]),
-        ("graspcue-replay", &["graspcue-model", "graspcue-log"][..]),
-        ("graspcue-analyze", &["graspcue-model", "graspcue-log"][..]),
+        (
+            "graspcue-record",
+            &["graspcue-model", "graspcue-scenario", "graspcue-log"][..],
+        ),
+        (
+            "graspcue-replay",
+            &["graspcue-model", "graspcue-scenario", "graspcue-log"][..],
+        ),
+        (
+            "graspcue-analyze",
+            &["graspcue-model", "graspcue-scenario", "graspcue-log"][..],
+        ),
         (
             "graspcue",
             &[
                 "graspcue-model",
+                "graspcue-scenario",
                 "graspcue-log",
                 "graspcue-record",
                 "graspcue-replay",
@@ -175,4 +188,32 @@ fn model_pulls_in_no_io_crates() {
     ];
     let found: Vec<_> = forbidden.iter().filter(|f| all.contains(**f)).collect();
     assert!(found.is_empty(), "graspcue-model pulls in {found:?}");
+}
+
+/// The scenario crate is domain, not format: no MCAP, compression, tables, plots or viewers
+/// in what it pulls in; and the format crate no longer reads scenario TOML.
+#[test]
+fn scenario_is_domain_and_log_is_formats() {
+    let g = graph(&metadata());
+    let scenario = closure(&g, "graspcue-scenario");
+    assert!(scenario.contains("toml") && scenario.contains("graspcue-model"));
+    let forbidden = [
+        "mcap",
+        "serde_json",
+        "clap",
+        "polars",
+        "rerun",
+        "plotters",
+        "zstd",
+        "lz4",
+    ];
+    let found: Vec<_> = forbidden
+        .iter()
+        .filter(|f| scenario.contains(**f))
+        .collect();
+    assert!(found.is_empty(), "graspcue-scenario pulls in {found:?}");
+    let log = &g["graspcue-log"];
+    for f in ["toml", "toml_edit", "graspcue-scenario"] {
+        assert!(!log.contains(f), "graspcue-log depends on {f}");
+    }
 }

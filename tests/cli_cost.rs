@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 
-use graspcue_log::scenario::Scenario;
 use graspcue_model::panda::{Data, Model};
+use graspcue_scenario::Scenario;
 use serde_json::Value;
 
 #[test]

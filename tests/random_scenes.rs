@@ -5,9 +5,9 @@
 //! every 40th records a short trial whose log holds no NaN or infinity anywhere.
 
 use graspcue_log::mcap_read::read_file;
-use graspcue_log::scenario::Scenario;
 use graspcue_model::panda::{Data, Model};
 use graspcue_model::teleop::cue::{Policy, PolicyId};
+use graspcue_scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::fmt::Write as _;
@@ -150,10 +150,7 @@ fn a_thousand_random_scenes() {
             }
             Err(err) => assert!(!err.to_string().is_empty()),
         }
-        let plan = graspcue_record::grasps::plan_grasps(
-            &scenario,
-            &mut ChaCha8Rng::seed_from_u64(k as u64),
-        );
+        let plan = graspcue_record::grasps::plan_grasps(&scenario, k as u64);
         if let Ok(plan) = &plan {
             for c in &plan.candidates {
                 assert!(c.score.is_finite(), "scene {k}: LoCoMo R = {}", c.score);

@@ -333,7 +333,7 @@ fn the_analysis_of_a_sweep_matches_a_computation_from_the_recorders_tables() {
     ]);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("sweep: 5 points (one_at_a_time)"), "{out}");
-    let tau = graspcue_log::scenario::Scenario::load(Path::new(&scenario_path("task1.toml")))
+    let tau = graspcue_scenario::Scenario::load(Path::new(&scenario_path("task1.toml")))
         .unwrap()
         .trial
         .params

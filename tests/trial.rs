@@ -5,11 +5,11 @@ mod common;
 use common::*;
 use graspcue_log::mcap_read::read_file;
 use graspcue_log::msgs::Cue as CueMsg;
-use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_model::evaluate::GraspClass;
 use graspcue_model::teleop::cue::{zone_function, PolicyId};
 use graspcue_record::trial::{record_trial, Outcome, TrialResult};
+use graspcue_scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 

@@ -8,9 +8,9 @@
 
 mod common;
 use common::*;
-use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::PolicyId;
 use graspcue_record::trial::{record_trial, Outcome, TrialResult};
+use graspcue_scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::FRAC_PI_2;

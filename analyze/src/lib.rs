@@ -35,7 +35,7 @@ pub enum AnalyzeError {
     LoggedScenario {
         path: PathBuf,
         #[source]
-        source: graspcue_log::scenario::ScenarioError,
+        source: graspcue_scenario::ScenarioError,
     },
     /// Something the analysis needs is missing.
     #[error("{0}")]

@@ -15,9 +15,9 @@
 use crate::AnalyzeError;
 use graspcue_log::mcap_read::{read_file, LogContents};
 use graspcue_log::msgs::{Cue, GraspCandidate, JointState, Marker, TrialEvent};
-use graspcue_log::scenario::{pose_from_rpy, PartSection, Scenario};
 use graspcue_log::topics;
 use graspcue_model::panda::{fk, tcp_pose, Data, JointVector, Model};
+use graspcue_scenario::{pose_from_rpy, PartSection, Scenario};
 use nalgebra::{Point3, Vector3};
 use std::path::{Path, PathBuf};
 

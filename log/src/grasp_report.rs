@@ -207,6 +207,7 @@ impl GraspReport<'_> {
                     contacts: c.contacts.map(|k| point_msg(&k.point)),
                     normals: c.contacts.map(|k| vector_msg(&k.normal)),
                     opening_m: c.opening_m,
+                    contact_moments: c.locomo,
                     score_r: c.score,
                     score_r_prime: self.reranked.scores.get(i).copied().unwrap_or(f64::NAN),
                     cost_h: eval.map(|e| e.cost_h).unwrap_or(f64::NAN),

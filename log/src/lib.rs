@@ -5,8 +5,6 @@
 //! - [`collada`], [`meshes`]: a Collada triangle-mesh reader and the Panda's visual meshes
 //!   (installed by `scripts/fetch-meshes`, never committed).
 //! - [`robot_state`]: the `graspcue robot` report (stable JSON and text).
-//! - [`scenario`], [`trial_config`]: the scenario TOML and its trial sections, validated and
-//!   turned into `model` values once.
 //!
 //! MCAP / ROS 2 layer (profile `ros2`, schemas `ros2msg`, messages `cdr`; sim time is the only
 //! clock):
@@ -59,14 +57,11 @@ pub mod mcap_read;
 pub mod mcap_write;
 pub mod meshes;
 pub mod msgs;
-pub mod overrides;
 pub mod robot_state;
 pub mod run_meta;
-pub mod scenario;
 pub mod schema;
 pub mod study_table;
 pub mod topics;
-pub mod trial_config;
 pub mod trial_log;
 pub mod trial_report;
 pub mod urdf;

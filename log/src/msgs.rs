@@ -812,7 +812,10 @@ pub mod graspcue_msgs {
             pub normals: [Vector3; 2],
             /// Gripper opening, m.
             pub opening_m: f64,
-            /// LoCoMo score `R`.
+            /// The two fingers' contact moments `C_i` (seed 001 eq. (10), or the per-point
+            /// value), in contact order: the factors of `R`.
+            pub contact_moments: [f64; 2],
+            /// LoCoMo score `R` (seed 001 eq. (11)).
             pub score_r: f64,
             /// Re-ranked score `R'`.
             pub score_r_prime: f64,

@@ -10,11 +10,9 @@
 //! `cargo bench --workspace --bench plan`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use graspcue_log::scenario::Scenario;
 use graspcue_model::locomo::{generate, ParallelGripper};
 use graspcue_record::grasps::plan_grasps;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use graspcue_scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -25,10 +23,7 @@ const SCENARIO: &str = concat!(
 
 fn bench_plan(c: &mut Criterion) {
     let scenario = Scenario::load(Path::new(SCENARIO)).unwrap();
-    let plan = || {
-        let mut rng = ChaCha8Rng::seed_from_u64(scenario.seed);
-        plan_grasps(black_box(&scenario), &mut rng).unwrap()
-    };
+    let plan = || plan_grasps(black_box(&scenario), scenario.seed).unwrap();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()

@@ -18,7 +18,6 @@
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use graspcue_log::grasp_log::GraspLogInput;
 use graspcue_log::mcap_write::WriterOptions;
-use graspcue_log::scenario::Scenario;
 use graspcue_log::trial_log::TrialLog;
 use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
 use graspcue_model::teleop::cue::{compute_cue, CueInput, CueMemory, Policy, PolicyId};
@@ -26,8 +25,7 @@ use graspcue_record::grasps::{plan_grasps, GraspPlan};
 use graspcue_record::trial::{
     master_layout, run_trial, trial_log_header, Outcome, TrialInput, TrialResult,
 };
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use graspcue_scenario::Scenario;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -85,7 +83,7 @@ fn trial(
 fn bench(c: &mut Criterion) {
     let path = PathBuf::from(SCENARIO);
     let loaded = Scenario::load(&path).unwrap();
-    let plan = plan_grasps(&loaded, &mut ChaCha8Rng::seed_from_u64(SEED)).unwrap();
+    let plan = plan_grasps(&loaded, SEED).unwrap();
     // A trial of exactly 20 s of sim time: the operator reaches but never grasps.
     let mut scenario = loaded.clone();
     scenario.trial.params.timeout_secs = TRIAL_SECS;

@@ -1,7 +1,7 @@
 //! graspcue record: the world in motion.
 //!
-//! - [`grasps`]: the grasp-planning pipeline of a scenario (cameras → LoCoMo teleop pool →
-//!   post-grasp cost, class and ground truth of every candidate, re-ranking).
+//! - [`grasps`]: the grasp plan's report and grasp log (the plan itself, cameras → LoCoMo pool
+//!   → evaluations → classes → re-ranking, is `graspcue_scenario::plan`, which verify runs too).
 //! - [`trial`]: one trial of the teleop loop at the scenario's `dt` (the laws are in
 //!   `graspcue_model::teleop`), logged through `graspcue-log`.
 //! - [`study`]: scenarios × policies × repetitions in parallel (rayon), shardable,
@@ -32,6 +32,8 @@ pub enum RecordError {
     /// The source log of `graspcue cues` (named in the message) has no usable motion.
     #[error("{0}")]
     Source(String),
+    #[error(transparent)]
+    Plan(#[from] graspcue_scenario::plan::PlanError),
     #[error(transparent)]
     Dynamics(#[from] graspcue_model::teleop::device::DynamicsError),
 }

@@ -31,13 +31,11 @@ use graspcue_log::mcap_read::LogContents;
 use graspcue_log::mcap_write::WriterOptions;
 use graspcue_log::msgs::{JointState, RosMessage};
 use graspcue_log::robot_state::panda_arm;
-use graspcue_log::scenario::Scenario;
 use graspcue_log::topics::{Durability, Topic, SLAVE_JOINT_STATES};
 use graspcue_log::trial_log::{MasterLayout, TrialLog};
 use graspcue_model::panda::{tcp_pose, Data, JointVector, Model};
 use graspcue_model::teleop::cue::{cue_at, secs_of_nanos, CueMemory, PolicyId};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use graspcue_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -258,7 +256,7 @@ pub fn offline_cues(
 
     // Everything before the first message: the plan, the guidance, the header.
     let seed = opts.seed.unwrap_or(scenario.seed);
-    let plan = plan_grasps(scenario, &mut ChaCha8Rng::seed_from_u64(seed))?;
+    let plan = plan_grasps(scenario, seed)?;
     let guidance = guidance(scenario, &plan);
     let mut header = trial_log_header(scenario, scenario_path, &plan, &policy, seed)?;
     let extra = &mut header.run.extra;

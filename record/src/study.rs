@@ -12,10 +12,8 @@
 use crate::grasps::{plan_grasps, plan_key, GraspPlan};
 use crate::trial::{record_trial_with_plan, Outcome, RecordExtras, TrialResult};
 use crate::RecordError;
-use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::PolicyId;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use graspcue_scenario::Scenario;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -155,10 +153,7 @@ pub fn run_study(
                     return Ok(records);
                 }
                 let first = group[0];
-                let plan: GraspPlan = plan_grasps(
-                    &scenarios[first.scenario].scenario,
-                    &mut ChaCha8Rng::seed_from_u64(first.seed),
-                )?;
+                let plan: GraspPlan = plan_grasps(&scenarios[first.scenario].scenario, first.seed)?;
                 for t in group {
                     if stop.load(Ordering::Relaxed) {
                         break;

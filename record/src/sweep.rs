@@ -1,6 +1,6 @@
 //! A sensitivity sweep (`graspcue study --sweep`): a study repeated at points of a parameter
 //! space, each point a set of scenario overrides by TOML path
-//! ([`graspcue_log::overrides`]).
+//! ([`graspcue_scenario::overrides`]).
 //!
 //! Designs:
 //! - one at a time ([`Design::OneAtATime`], the default): point 0 is the baseline (the
@@ -9,7 +9,8 @@
 //! - full grid ([`Design::Grid`]): every combination, the last axis varying fastest;
 //! - Latin hypercube ([`Design::LatinHypercube`]): `N` points; each axis's range cut into `N`
 //!   equal strata, one point in each, the strata paired at random across axes (McKay, Beckman &
-//!   Conover 1979), from the study's `seed0` on RNG stream [`LHS_STREAM`].
+//!   Conover 1979), from the study's `seed0` on RNG stream
+//!   [`graspcue_scenario::rng::Stream::Sweep`].
 //!
 //! Every point is a directory `point-NNN` of the study's output; the same seeds run at every
 //! point (common random numbers: the difference between points is the parameters', not the
@@ -18,17 +19,13 @@
 //! integers; the integer values are rounded.
 
 use crate::study::StudyScenario;
-use graspcue_log::overrides::{self, current_number, Number, OverrideError};
 use graspcue_log::run_meta::SweepMeta;
-use graspcue_log::scenario::Scenario;
+use graspcue_scenario::overrides::{self, current_number, Number, OverrideError};
+use graspcue_scenario::Scenario;
 use rand::seq::SliceRandom;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// The RNG stream of the Latin hypercube (the cameras and the operator use others).
-pub const LHS_STREAM: u64 = 0x5357_4545_50; // "SWEEP"
 
 /// The manifest written at the top of a sweep's output.
 pub const MANIFEST: &str = "sweep.csv";
@@ -400,8 +397,7 @@ pub fn points(axes: &[Axis], design: Design, seed0: u64) -> Result<Vec<Point>, S
             if n == 0 {
                 return Err(SweepError::Samples("at least 1 sample".into()));
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(seed0);
-            rng.set_stream(LHS_STREAM);
+            let mut rng = graspcue_scenario::rng::rng(seed0, graspcue_scenario::rng::Stream::Sweep);
             let mut columns = Vec::new();
             for a in axes {
                 let mut strata: Vec<usize> = (0..n).collect();

@@ -21,7 +21,6 @@ use crate::grasps::GraspPlan;
 use crate::RecordError;
 use graspcue_log::mcap_write::{WriteSummary, WriterOptions};
 use graspcue_log::msgs::TrialEvent;
-use graspcue_log::scenario::Scenario;
 use graspcue_log::trial_log::{MasterLayout, MasterSample, TrialLog};
 use graspcue_model::contact::{Contact, ContactChecker};
 use graspcue_model::evaluate::GraspClass;
@@ -39,9 +38,8 @@ use graspcue_model::teleop::operator::{
     hand_wrench, Decision, Operator, OperatorTarget, OperatorTask, Percept,
 };
 use graspcue_model::teleop::{MasterKind, Vector6};
+use graspcue_scenario::Scenario;
 use nalgebra::Isometry3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -177,7 +175,7 @@ pub fn operator_targets(
 }
 
 /// The scenario's intuitive grasp (`[operator] intuitive_grasp`), if named.
-pub fn intuitive_grasp(scenario: &Scenario) -> Option<&graspcue_log::scenario::NamedGrasp> {
+pub fn intuitive_grasp(scenario: &Scenario) -> Option<&graspcue_scenario::NamedGrasp> {
     scenario
         .trial
         .intuitive_grasp
@@ -384,8 +382,7 @@ pub fn run_trial(
         world_from_start,
         dt,
     );
-    let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
-    rng.set_stream(1);
+    let mut rng = graspcue_scenario::rng::rng(input.seed, graspcue_scenario::rng::Stream::Trial);
     let mut memory = CueMemory::default();
     let mut cue_data = Data::new(&model);
     let mut felt_force = nalgebra::Vector3::zeros();
@@ -1016,8 +1013,7 @@ pub fn record_trial_with(
     stop: &AtomicBool,
     extras: RecordExtras,
 ) -> Result<(TrialResult, WriteSummary), RecordError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let plan = crate::grasps::plan_grasps(scenario, &mut rng)?;
+    let plan = crate::grasps::plan_grasps(scenario, seed)?;
     record_planned(
         scenario,
         scenario_path,
@@ -1039,7 +1035,7 @@ pub fn trial_log_header(
     policy: &Policy,
     seed: u64,
 ) -> Result<graspcue_log::grasp_log::GraspLogInput, RecordError> {
-    let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
+    let mut header = crate::grasps::log_input(plan, scenario, scenario_path, seed, 0.0)?;
     // The loop writes /tf from its first tick (fingers open); the planning-time frames would
     // duplicate t = 0 with the fingers half closed.
     header.transforms = None;

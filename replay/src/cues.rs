@@ -19,13 +19,13 @@
 use crate::verify::Check;
 use crate::ReplayError;
 use graspcue_log::msgs::{Cost, Cue, JointState};
-use graspcue_log::scenario::Scenario;
 use graspcue_log::trial_log::{distance_or_none, zone_code};
 use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::teleop::cue::{
     cue_at, secs_of_nanos, CueMemory, Guidance, PlannedGrasp, Policy, PolicyId,
 };
 use graspcue_model::teleop::MasterKind;
+use graspcue_scenario::Scenario;
 use std::str::FromStr;
 
 /// Relative error with a floor of 1 (so values near zero compare absolutely); equal infinities

@@ -1,8 +1,8 @@
 //! graspcue replay: verify, compare, info and Rerun export.
 //!
 //! [`verify`] recomputes a grasp or trial log's contents from the scenario and seed it carries
-//! (URDF, robot frames, camera cloud, candidate poses, post-grasp costs, ground-truth
-//! collisions, classes, `R'`) and reports per check the count, max error and first mismatch;
+//! (URDF, robot frames, and the grasp plan run again: camera cloud, LoCoMo's pool and scores,
+//! post-grasp costs, ground-truth collisions, classes, `R'`) and reports per check the count, max error and first mismatch;
 //! [`cues`] recomputes a trial log's every cue from its logged states.
 //!
 //! [`rerun_export`]: a grasp or trial log as a Rerun recording (scene, cloud, candidates, both
@@ -40,10 +40,10 @@ pub enum ReplayError {
     NotMcap { path: PathBuf },
     /// The scenario in the log's metadata does not load.
     #[error("scenario in the log: {0}")]
-    LoggedScenario(#[from] graspcue_log::scenario::ScenarioError),
-    /// The logged scenario's cameras cannot capture.
+    LoggedScenario(#[from] graspcue_scenario::ScenarioError),
+    /// The logged scenario cannot be planned (its cameras, LoCoMo, a grasp's evaluation).
     #[error("scenario in the log: {0}")]
-    Camera(#[from] graspcue_model::camera::CameraError),
+    Plan(#[from] graspcue_scenario::plan::PlanError),
     /// A grasp cannot be evaluated in the logged scenario.
     #[error("scenario in the log: {0}")]
     Scene(#[from] graspcue_model::scene::SceneError),

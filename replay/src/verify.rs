@@ -9,13 +9,21 @@
 //! - `robot_tf`: the link transforms on `/tf` equal forward kinematics of the joint states
 //!   logged at the same time (a trial log: slave frames, and the Panda master's under
 //!   `master/`), or of the scenario's start configuration (a grasp log);
-//! - `camera_cloud`: the cloud equals a fresh capture with the logged seed (float32 storage);
-//! - `pose_base`: every candidate's base pose equals `^r x_c · ^c x_g` of its object pose;
-//! - `cost_h`, `reachable`, `collides`: every candidate's post-grasp cost (on reachable
-//!   paths), reachability and ground-truth collision, recomputed from its object pose;
-//! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag;
-//! - `class`: the median-H classes of seed 000 §II.C, from the logged costs (unreachable
-//!   paths count as infinite cost).
+//!
+//! The grasp plan is run again ([`graspcue_scenario::plan::plan_grasps`], the recorder's own
+//! function, from the logged scenario text and seed), and the log is compared with it:
+//! - `camera_cloud`: the cloud equals the fresh capture (float32 storage);
+//! - `locomo_pool`: LoCoMo's pool (seed 001 §II.B–C): its size and the raw hypothesis count,
+//!   membership and order (candidate `i` of the log is candidate `i` of the plan, on the same
+//!   object), and every candidate's base, pre-grasp and object poses, both contacts and
+//!   normals, opening, both contact moments `C_i` (eq. (10)) and `R` (eq. (11));
+//! - `pose_base`: within the log, every candidate's base pose equals `^r x_c · ^c x_g` of its
+//!   object pose;
+//! - `cost_h`, `reachable`, `collides`: every candidate's post-grasp cost `H` (seed 000 eqs.
+//!   (1)–(4) offline), reachability and ground-truth collision, as the plan evaluated them;
+//! - `class`: the median-H classes of seed 000 §II.C (unreachable paths count as infinite
+//!   cost);
+//! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag.
 //!
 //! The log is streamed ([`LogReader`]): the header topics (URDF, cloud, ranking; the first
 //! chunks) are read first, then every message once, in log-time order, a log time at a time
@@ -30,17 +38,14 @@ use graspcue_log::msgs::{
     Pose, RosMessage, StringMsg, TFMessage,
 };
 use graspcue_log::run_meta::LogMeta;
-use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{MASTER_FRAME_PREFIX, OBJECT_FRAME_PREFIX, TARGET_FRAME};
-use graspcue_model::camera::capture_views;
-use graspcue_model::evaluate::{classify, GraspClass};
-use graspcue_model::locomo::rerank_poses;
-use graspcue_model::panda::{Data, JointVector, Model};
+use graspcue_model::evaluate::{CandidateEvaluation, GraspClass};
+use graspcue_model::panda::{JointVector, Model};
 use graspcue_model::teleop::cue::PlannedGrasp;
+use graspcue_scenario::plan::{plan_grasps, GraspPlan};
+use graspcue_scenario::Scenario;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -258,7 +263,6 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         _ => e,
     })?;
     let model = Model::panda_with_hand();
-    let mut data = Data::new(&model);
 
     // The header topics first: the URDF, the cloud and the pool (the guidance of the cues).
     // A message that does not decode ends verify with an error; the first such error in the
@@ -274,20 +278,19 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let mut urdf_err: Option<ReplayError> = None;
     let mut cloud_err: Option<ReplayError> = None;
     let mut ranking_err: Option<ReplayError> = None;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let fresh = capture_views(
-        &scenario.cameras,
-        &scenario.scene.camera_shapes(),
-        Some(scenario.scene.table.height_m),
-        scenario.merge_voxel_m,
-        &mut rng,
-    );
-    graspcue_model::panda::fk(&model, &mut data, &scenario.q_start);
-    let world_from_hand = data
-        .world_from(graspcue_model::panda::FrameId::Tcp)
-        .to_isometry();
-    let mut evaluations: BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation> =
-        BTreeMap::new();
+    let mut locomo = Check::new("locomo_pool", 1e-9);
+    // The plan the recorder ran, run again from the logged scenario and seed: the cloud,
+    // LoCoMo's pool, every candidate's evaluation, the classes and the re-ranking.
+    let fresh = plan_grasps(&scenario, seed);
+    let evaluations: BTreeMap<usize, CandidateEvaluation> = match &fresh {
+        Ok(plan) => plan
+            .evaluations
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| e.clone().map(|e| (i, e)))
+            .collect(),
+        Err(_) => BTreeMap::new(),
+    };
     let mut planned: Option<Vec<PlannedGrasp>> = None;
     // The primitive URDF, or the one with mesh visuals a recording asked for (run metadata
     // `urdf_meshes`, the meshes' URI prefix).
@@ -320,7 +323,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                     Err(e) => urdf_err = Some(e.into()),
                 }
             } else if topic == topics::CAMERA_POINTS.name() {
-                let Ok(fresh) = &fresh else { continue };
+                let Ok(GraspPlan { cloud: fresh, .. }) = &fresh else {
+                    continue;
+                };
                 if cloud_err.is_some() {
                     continue;
                 }
@@ -363,13 +368,13 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                         continue;
                     }
                 };
-                let r = check_ranking(
-                    &model,
-                    &mut data,
+                let Ok(plan) = &fresh else { continue };
+                check_ranking(
                     &scenario,
-                    &world_from_hand,
+                    plan,
                     &m,
                     &mut RankingChecks {
+                        locomo: &mut locomo,
                         pose_base: &mut pose_base,
                         cost_h: &mut cost_h,
                         reachable: &mut reachable,
@@ -377,11 +382,9 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                         class: &mut class,
                         reranked: &mut reranked,
                     },
-                    &mut evaluations,
-                    &mut planned,
                 );
-                if let Err(e) = r {
-                    ranking_err = Some(e);
+                if planned.is_none() {
+                    planned = Some(logged_pool(&scenario, &m, &evaluations));
                 }
             }
         }
@@ -521,7 +524,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
             return Err(e);
         }
     }
-    let mut checks = vec![decode, urdf, tf, cloud_check];
+    let mut checks = vec![decode, urdf, tf, cloud_check, locomo];
     checks.extend([pose_base, cost_h, reachable, collides, class, reranked]);
     if offline.count > 0 {
         checks.push(offline);
@@ -702,6 +705,7 @@ fn check_offline_cost(
 }
 
 struct RankingChecks<'a> {
+    locomo: &'a mut Check,
     pose_base: &'a mut Check,
     cost_h: &'a mut Check,
     reachable: &'a mut Check,
@@ -710,143 +714,195 @@ struct RankingChecks<'a> {
     reranked: &'a mut Check,
 }
 
-/// One `/grasps/ranking` message: every candidate's pose, cost, reachability, collision,
-/// class and `R'`; the first message's pool becomes the cues' guidance.
-#[allow(clippy::too_many_arguments)]
+fn same(a: bool, b: bool) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        1.0
+    }
+}
+
+/// The `/grasps/ranking` message against the plan run again (`plan`): the pool (size, raw
+/// count, membership and order) and every candidate's LoCoMo values (object, poses, contacts,
+/// normals, opening, both contact moments `C_i` and `R` of seed 001 eq. (11)), its `H`,
+/// reachability and ground-truth collision, its class (seed 000 §II.C) and `R'` with the
+/// selected flag (eq. (13)); and, within the log, each base pose against `^r x_c · ^c x_g` of
+/// its object pose.
 fn check_ranking(
-    model: &Model,
-    data: &mut Data,
     scenario: &Scenario,
-    world_from_hand: &Isometry3<f64>,
+    plan: &GraspPlan,
     m: &GraspRanking,
     chk: &mut RankingChecks<'_>,
-    evaluations: &mut BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation>,
-    planned: &mut Option<Vec<PlannedGrasp>>,
-) -> Result<(), ReplayError> {
-    let mut logged_h = Vec::new();
-    for c in &m.candidates {
-        let object = scenario.scene.object_index(&c.object);
-        let Some(obj) = object else {
-            logged_h.push(None);
+) {
+    let logged = m.candidates.len();
+    chk.locomo.compare(
+        if logged == plan.candidates.len() {
+            0.0
+        } else {
+            f64::INFINITY
+        },
+        || {
+            format!(
+                "{logged} pool candidates logged, {} recomputed",
+                plan.candidates.len()
+            )
+        },
+    );
+    chk.locomo.compare(
+        if m.raw_candidate_count == plan.raw_count as u64 {
+            0.0
+        } else {
+            f64::INFINITY
+        },
+        || {
+            format!(
+                "raw candidate count logged {} recomputed {}",
+                m.raw_candidate_count, plan.raw_count
+            )
+        },
+    );
+    for (i, c) in m.candidates.iter().enumerate() {
+        // The logged base pose against its own object pose (the log is self-consistent).
+        if let Some(obj) = scenario.scene.object_index(&c.object) {
+            let world_from_grasp =
+                scenario.scene.objects[obj].world_from_com * iso_exact(&c.pose_object);
+            chk.pose_base
+                .compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
+                    format!("candidate {}", c.index)
+                });
+        }
+        let Some(k) = plan.candidates.get(i) else {
             continue;
         };
-        let com_from_grasp = iso_exact(&c.pose_object);
-        let world_from_grasp = scenario.scene.objects[obj].world_from_com * com_from_grasp;
-        chk.pose_base
-            .compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
-                format!("candidate {}", c.index)
-            });
-        match &scenario.task {
-            Some(task) if task.object == obj => {
-                let e = scenario
-                    .evaluate_grasp(model, data, &com_from_grasp, c.opening_m)
-                    .expect("the task exists in this arm")?;
-                // Every candidate's H, reachable or not: on an unreachable path it sums
-                // the best-effort IK solutions, which are just as reproducible.
-                chk.cost_h.compare(
-                    (e.cost.total - c.cost_h).abs() / e.cost.total.abs().max(1.0),
-                    || {
-                        format!(
-                            "candidate {}: logged H {} recomputed {}",
-                            c.index, c.cost_h, e.cost.total
-                        )
-                    },
-                );
-                evaluations.insert(
-                    c.index as usize,
-                    graspcue_model::evaluate::CandidateEvaluation::from_evaluation(&e),
-                );
-                chk.reachable.compare(
-                    if e.path.reachable() == c.reachable {
-                        0.0
-                    } else {
-                        1.0
-                    },
-                    || {
-                        format!(
-                            "candidate {}: logged reachable={} recomputed {}",
-                            c.index,
-                            c.reachable,
-                            e.path.reachable()
-                        )
-                    },
-                );
-                chk.collides.compare(
-                    if e.contact.collides() == c.collides {
-                        0.0
-                    } else {
-                        1.0
-                    },
-                    || {
-                        format!(
-                            "candidate {}: logged collides={} recomputed {}",
-                            c.index,
-                            c.collides,
-                            e.contact.collides()
-                        )
-                    },
-                );
-                logged_h.push(Some(if c.reachable { c.cost_h } else { f64::INFINITY }));
-            }
-            _ => logged_h.push(None),
-        }
-    }
-    // Seed 001 eq. (13) from the start TCP pose, on the logged poses and scores.
-    let poses: Vec<Isometry3<f64>> = m.candidates.iter().map(|c| iso(&c.pose_base)).collect();
-    let scores: Vec<f64> = m.candidates.iter().map(|c| c.score_r).collect();
-    if let Ok(r) = rerank_poses(&poses, &scores, world_from_hand, scenario.rerank_distance) {
-        for (i, c) in m.candidates.iter().enumerate() {
-            chk.reranked
-                .compare((r.scores[i] - c.score_r_prime).abs(), || {
-                    format!(
-                        "candidate {}: logged R' {} recomputed {}",
-                        c.index, c.score_r_prime, r.scores[i]
-                    )
-                });
-            chk.reranked.compare(
-                if (r.best == Some(i)) == c.selected {
-                    0.0
-                } else {
-                    1.0
-                },
-                || format!("candidate {}: selected flag", c.index),
-            );
-        }
-    }
-    if planned.is_none() {
-        *planned = Some(
-            m.candidates
-                .iter()
-                .map(|c| PlannedGrasp {
-                    world_from_grasp: iso_exact(&c.pose_base),
-                    world_from_pregrasp: iso_exact(&c.pre_grasp),
-                    score: c.score_r,
-                    opening_m: c.opening_m,
-                    object: scenario.scene.object_index(&c.object),
-                    class: match c.grasp_class {
-                        CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
-                        CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
-                        _ => GraspClass::Unknown,
-                    },
-                    evaluation: evaluations.get(&(c.index as usize)).cloned(),
-                })
-                .collect(),
-        );
-    }
-    let classes = classify(&logged_h);
-    for (c, k) in m.candidates.iter().zip(&classes) {
-        let want = match k {
-            GraspClass::Desired => CandidateMsg::CLASS_DESIRED,
-            GraspClass::Undesired => CandidateMsg::CLASS_UNDESIRED,
-            GraspClass::Unknown => CandidateMsg::CLASS_UNKNOWN,
-        };
-        chk.class
-            .compare(if want == c.grasp_class { 0.0 } else { 1.0 }, || {
+        // Membership and order: the logged candidate `i` is the plan's candidate `i`.
+        let name = k
+            .object
+            .and_then(|o| scenario.scene.objects.get(o))
+            .map(|o| o.name.as_str())
+            .unwrap_or("");
+        let member = c.index as usize == i && c.object == name;
+        chk.locomo
+            .compare(if member { 0.0 } else { f64::INFINITY }, || {
                 format!(
-                    "candidate {}: logged class {} recomputed {}",
-                    c.index, c.grasp_class, want
+                    "candidate {i}: logged index {} on {:?}, recomputed on {name:?}",
+                    c.index, c.object
                 )
             });
+        let what = |field: &'static str, logged: f64, fresh: f64| {
+            move || format!("candidate {i}: logged {field} {logged} recomputed {fresh}")
+        };
+        for (field, pose, fresh) in [
+            ("pose_base", &c.pose_base, Some(&k.world_from_grasp)),
+            ("pre_grasp", &c.pre_grasp, Some(&k.world_from_pregrasp)),
+            ("pose_object", &c.pose_object, k.object_from_grasp.as_ref()),
+        ] {
+            let Some(fresh) = fresh else { continue };
+            let err = pose_error(&iso(pose), fresh);
+            chk.locomo.compare(err, || {
+                format!("candidate {i}: {field} differs by {err:.3e}")
+            });
+        }
+        for f in 0..2 {
+            let (p, n) = (&c.contacts[f], &c.normals[f]);
+            let (kp, kn) = (&k.contacts[f].point, &k.contacts[f].normal);
+            let err = (p.x - kp.x)
+                .abs()
+                .max((p.y - kp.y).abs())
+                .max((p.z - kp.z).abs())
+                .max((n.x - kn.x).abs())
+                .max((n.y - kn.y).abs())
+                .max((n.z - kn.z).abs());
+            chk.locomo.compare(err, || {
+                format!("candidate {i}: contact {f} differs by {err:.3e}")
+            });
+            chk.locomo.compare(
+                (c.contact_moments[f] - k.locomo[f]).abs(),
+                what("contact moment", c.contact_moments[f], k.locomo[f]),
+            );
+        }
+        chk.locomo.compare(
+            (c.opening_m - k.opening_m).abs(),
+            what("opening_m", c.opening_m, k.opening_m),
+        );
+        chk.locomo
+            .compare((c.score_r - k.score).abs(), what("R", c.score_r, k.score));
+
+        // The evaluation of a candidate on the carried object: H on every path, reachable or
+        // not (on an unreachable one it sums the best-effort IK solutions, which are just as
+        // reproducible), reachability and ground-truth collision.
+        let evaluation = plan.evaluations.get(i).and_then(Option::as_ref);
+        match evaluation {
+            Some(e) => {
+                chk.cost_h.compare(
+                    (e.cost_h - c.cost_h).abs() / e.cost_h.abs().max(1.0),
+                    what("H", c.cost_h, e.cost_h),
+                );
+                chk.reachable.compare(same(e.reachable, c.reachable), || {
+                    format!(
+                        "candidate {i}: logged reachable={} recomputed {}",
+                        c.reachable, e.reachable
+                    )
+                });
+                chk.collides
+                    .compare(same(e.collision.is_some(), c.collides), || {
+                        format!(
+                            "candidate {i}: logged collides={} recomputed {}",
+                            c.collides,
+                            e.collision.is_some()
+                        )
+                    });
+            }
+            // Not on the carried object: nothing evaluated, H not a number.
+            None => chk.cost_h.compare(same(c.cost_h.is_nan(), true), || {
+                format!(
+                    "candidate {i}: H {} logged for an unevaluated candidate",
+                    c.cost_h
+                )
+            }),
+        }
+        let want = match plan.classes.get(i) {
+            Some(GraspClass::Desired) => CandidateMsg::CLASS_DESIRED,
+            Some(GraspClass::Undesired) => CandidateMsg::CLASS_UNDESIRED,
+            _ => CandidateMsg::CLASS_UNKNOWN,
+        };
+        chk.class.compare(same(want == c.grasp_class, true), || {
+            format!(
+                "candidate {i}: logged class {} recomputed {want}",
+                c.grasp_class
+            )
+        });
+        // Seed 001 eq. (13) from the start TCP pose.
+        if let Some(r) = plan.reranked.scores.get(i) {
+            chk.reranked
+                .compare((r - c.score_r_prime).abs(), what("R'", c.score_r_prime, *r));
+        }
+        chk.reranked
+            .compare(same(plan.reranked.best == Some(i), c.selected), || {
+                format!("candidate {i}: selected flag")
+            });
     }
-    Ok(())
+}
+
+/// The logged pool as the cues' guidance, with the recomputed evaluations.
+fn logged_pool(
+    scenario: &Scenario,
+    m: &GraspRanking,
+    evaluations: &BTreeMap<usize, CandidateEvaluation>,
+) -> Vec<PlannedGrasp> {
+    m.candidates
+        .iter()
+        .map(|c| PlannedGrasp {
+            world_from_grasp: iso_exact(&c.pose_base),
+            world_from_pregrasp: iso_exact(&c.pre_grasp),
+            score: c.score_r,
+            opening_m: c.opening_m,
+            object: scenario.scene.object_index(&c.object),
+            class: match c.grasp_class {
+                CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
+                CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
+                _ => GraspClass::Unknown,
+            },
+            evaluation: evaluations.get(&(c.index as usize)).cloned(),
+        })
+        .collect()
 }

@@ -4,9 +4,9 @@
 use crate::UsageError;
 use anyhow::{anyhow, Result};
 use graspcue_log::mcap_read::read_file;
-use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::{PolicyId, UnknownPolicy};
 use graspcue_record::offline::{offline_cues, OfflineOptions, OfflineSummary};
+use graspcue_scenario::Scenario;
 use std::path::PathBuf;
 
 /// `graspcue cues --scenario FILE LOG --policy P --out CUES`.

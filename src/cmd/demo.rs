@@ -9,12 +9,10 @@
 use crate::ChecksFailed;
 use anyhow::{Context, Result};
 use graspcue_log::grasp_log::write_grasp_log;
-use graspcue_log::scenario::Scenario;
 use graspcue_model::teleop::cue::{Policy, PolicyId};
-use graspcue_record::grasps::plan_grasps;
+use graspcue_record::grasps::{log_input, plan_grasps};
 use graspcue_record::study::{interrupted, run_study, trial_list, StudyScenario};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use graspcue_scenario::Scenario;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -44,10 +42,9 @@ pub fn run(out: &Path, scenarios_dir: &Path) -> Result<()> {
     let mut failed = Vec::new();
     for file in &files {
         let scenario = Scenario::load(file)?;
-        let mut rng = ChaCha8Rng::seed_from_u64(scenario.seed);
-        let plan = plan_grasps(&scenario, &mut rng)?;
+        let plan = plan_grasps(&scenario, scenario.seed)?;
         let log = out.join(format!("{}-grasps.mcap", scenario.file.name));
-        let input = plan.log_input(&scenario, file, scenario.seed, 0.0)?;
+        let input = log_input(&plan, &scenario, file, scenario.seed, 0.0)?;
         write_grasp_log(&log, &input)?;
         let verified = graspcue_replay::verify::verify_grasp_log(&log)?;
         if !verified.passed() {

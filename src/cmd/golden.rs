@@ -6,9 +6,8 @@ use super::emit;
 use crate::{interrupt_flag, ChecksFailed, Interrupted};
 use anyhow::{anyhow, Context, Result};
 use graspcue_log::mcap_read::{read_file, LogContents};
-use graspcue_log::scenario::Scenario;
 use graspcue_replay::compare::{differences_text, CompareOptions, CompareReport};
-use rand::SeedableRng;
+use graspcue_scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 /// `graspcue golden check|update [DIR]`.
@@ -164,10 +163,10 @@ fn re_record(golden: &Path, log: &LogContents, work: &Path, out: &Path) -> Resul
             }
         }
         "grasps" => {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let plan = graspcue_record::grasps::plan_grasps(&scenario, &mut rng)?;
+            let plan = graspcue_record::grasps::plan_grasps(&scenario, seed)?;
             // The planning time is reported by `grasps`, not logged; 0 here.
-            let input = plan.log_input(&scenario, &scenario_path, seed, 0.0)?;
+            let input =
+                graspcue_record::grasps::log_input(&plan, &scenario, &scenario_path, seed, 0.0)?;
             graspcue_log::grasp_log::write_grasp_log(out, &input)?;
         }
         other => {

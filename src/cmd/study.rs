@@ -4,9 +4,9 @@
 
 use crate::{interrupt_flag, progress, Interrupted, UsageError};
 use anyhow::{Context, Result};
-use graspcue_log::scenario::Scenario;
 use graspcue_record::study::StudyScenario;
 use graspcue_record::sweep::{self, Design};
+use graspcue_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -125,6 +125,7 @@ pub fn candidate(r: &mut ChaCha8Rng, index: u32) -> GraspCandidate {
         contacts: [point(r), point(r)],
         normals: [vector3(r), vector3(r)],
         opening_m: r.random_range(0.0..0.08),
+        contact_moments: [f(r), f(r)],
         score_r: f(r),
         score_r_prime: f(r),
         cost_h: f(r),

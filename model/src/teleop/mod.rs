@@ -47,10 +47,24 @@ pub enum MasterKind {
 }
 
 impl MasterKind {
+    /// The Panda master controller's default joint damping, N·m·s/rad: graspcue's choice (the
+    /// seed gives none), the light damping a compliant joint controller adds for stability.
+    pub const PANDA_JOINT_DAMPING_NM_S_PER_RAD: f64 = 2.0;
+
     pub fn as_str(&self) -> &'static str {
         match self {
             MasterKind::Panda { .. } => "panda",
             MasterKind::Impedance { .. } => "impedance",
+        }
+    }
+}
+
+/// The Panda master (seed 000) with the default tracking and joint damping.
+impl Default for MasterKind {
+    fn default() -> Self {
+        MasterKind::Panda {
+            tracking: device::JointTracking::default(),
+            joint_damping_nm_s_per_rad: MasterKind::PANDA_JOINT_DAMPING_NM_S_PER_RAD,
         }
     }
 }

@@ -84,12 +84,12 @@ use graspcue_log::msgs::{
     RosMessage, TFMessage, TransformStamped, TrialEvent, WrenchStamped,
 };
 use graspcue_log::run_meta::{ScenarioMeta, METADATA_SCENARIO};
-use graspcue_log::scenario::Scenario;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{
     MASTER_FRAME_PREFIX, MASTER_PANDA_JOINTS, OBJECT_FRAME_PREFIX, TARGET_FRAME,
 };
 use graspcue_model::panda::{fk, Data, FrameId, JointVector, Model, NQ};
+use graspcue_scenario::Scenario;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rerun::log::{Chunk, TimeColumn};
 use rerun::time::{TimeInt, TimeType};

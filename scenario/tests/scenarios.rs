@@ -3,7 +3,6 @@
 //! cost and by the ground-truth contact check, and the best-start evaluation (several initial
 //! configurations) recomputed on Task II's pool.
 
-use graspcue_log::scenario::{NamedGrasp, Scenario, Task};
 use graspcue_model::cost::{path_cost, perturb_grasp, seed_distance, CostParams};
 use graspcue_model::evaluate::{
     evaluate_grasp, initial_configurations, GraspEvaluation, StartOptions, TaskMotion,
@@ -14,12 +13,13 @@ use graspcue_model::post_grasp::{
 };
 use graspcue_model::scene::trajectory::{min_jerk, Trajectory, Waypoint};
 use graspcue_model::scene::Polytope;
+use graspcue_scenario::{NamedGrasp, Scenario, Task};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 use std::path::{Path, PathBuf};
 
 fn scenario(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("datasets/scenarios")
+        .join("../datasets/scenarios")
         .join(name);
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -77,7 +77,7 @@ fn shifted(g: &NamedGrasp, offset_m: Vector3<f64>) -> Isometry3<f64> {
 
 #[test]
 fn every_shipped_scenario_loads() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/scenarios");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/scenarios");
     let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -538,7 +538,7 @@ fn check_scenario_error(text: &str, expect: &[&str]) {
 #[test]
 fn bad_scenarios_name_the_file_line_and_field() {
     let good = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/scenarios/task1.toml"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../datasets/scenarios/task1.toml"),
     )
     .unwrap();
     // An unknown field: toml reports the line; the message names file and field.
@@ -657,9 +657,7 @@ fn task2_locomo_finds_candidates_on_both_bars() {
 
 /// Task II's teleop pool (seed 1): every candidate on the h with its grasp and opening.
 fn task2_pool(s: &Scenario) -> Vec<(Isometry3<f64>, f64)> {
-    use rand::SeedableRng;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
-    let plan = graspcue_record::grasps::plan_grasps(s, &mut rng).unwrap();
+    let plan = graspcue_scenario::plan::plan_grasps(s, s.seed).unwrap();
     let task = s.task.as_ref().unwrap();
     let pool: Vec<_> = plan
         .candidates

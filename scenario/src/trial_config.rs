@@ -254,9 +254,6 @@ fn guide_defaults() -> GuideParams {
     }
 }
 
-/// The Panda master controller's default joint damping, N·m·s/rad.
-pub const PANDA_MASTER_JOINT_DAMPING: f64 = 2.0;
-
 section! {
     /// `[policy.hg1]` (P2–P6; the projection is the policy's).
     Hg1Section => Hg1Params {
@@ -306,7 +303,7 @@ impl Default for PandaMasterSection {
         PandaMasterSection {
             tracking_kp_per_s2: t.kp_per_s2,
             tracking_kd_per_s: t.kd_per_s,
-            joint_damping_nm_s_per_rad: PANDA_MASTER_JOINT_DAMPING,
+            joint_damping_nm_s_per_rad: MasterKind::PANDA_JOINT_DAMPING_NM_S_PER_RAD,
             max_cue_force_n: RenderLimits::default().max_force_n,
         }
     }
@@ -732,5 +729,166 @@ mod tests {
             let e = setup(extra).unwrap_err();
             assert!(e.contains(want) && e.contains("master"), "{extra}: {e}");
         }
+    }
+
+    /// The leaves of a value's `Debug` form (`field: value` and bare values), in order: two
+    /// setups with the same structure have leaf lists of the same length, and a field changed
+    /// is a leaf that differs.
+    fn leaves(x: &impl std::fmt::Debug) -> Vec<String> {
+        format!("{x:?}")
+            .replace(['{', '}', '(', ')', '[', ']'], ",")
+            .split(',')
+            .map(str::trim)
+            .filter(|t| !t.is_empty())
+            .map(str::to_string)
+            .collect()
+    }
+
+    fn differing(a: &super::TrialSetup, b: &super::TrialSetup) -> Vec<(String, String)> {
+        let (la, lb) = (leaves(a), leaves(b));
+        assert_eq!(la.len(), lb.len(), "the setups differ in structure");
+        la.into_iter().zip(lb).filter(|(x, y)| x != y).collect()
+    }
+
+    /// A value other than `x` that every check of the field accepts.
+    fn other(x: &toml::Value) -> Option<toml::Value> {
+        match x {
+            toml::Value::Float(x) if *x > 0.0 => Some(toml::Value::Float(x * 0.9)),
+            toml::Value::Float(_) => Some(toml::Value::Float(0.01)),
+            toml::Value::Integer(i) => Some(toml::Value::Integer(i + 1)),
+            toml::Value::Boolean(b) => Some(toml::Value::Boolean(!b)),
+            _ => None,
+        }
+    }
+
+    /// Every field of every trial section, enumerated from the section's own defaults: an
+    /// empty table is the model's defaults, and setting any one field changes exactly one value
+    /// of the trial's setup (the class of bug where a table without `cost_weight` set P9's
+    /// weight to 0: an empty `[policy.guide]`, or one setting `hysteresis` alone, changed a
+    /// second value).
+    #[test]
+    fn an_empty_section_is_the_defaults_and_one_field_changes_one_value() {
+        use super::*;
+        use graspcue_model::teleop::cue::{Hg2Params, RenderLimits};
+        use graspcue_model::teleop::MasterKind;
+        let bare = crate::overrides::without_tables(TASK2, &TRIAL_SECTIONS).unwrap();
+        let load = |extra: &str| {
+            Scenario::from_text(Path::new("task2-bare.toml"), &format!("{bare}\n{extra}\n"))
+                .map(|s| s.trial)
+                .unwrap_or_else(|e| panic!("{extra:?}: {e}"))
+        };
+        let plain = load("");
+        // The trial's defaults are the model's (P9's cost weight is the guidance default the
+        // trial sections document; P8 zeroes it in `policy`).
+        assert_eq!(plain.params, graspcue_model::teleop::TrialParams::default());
+        // The operator's eye defaults to the first camera view (the scenario's, not a model
+        // constant); every other operator value is the model's.
+        let eye = plain
+            .operator
+            .eye_m
+            .expect("the eye defaults to the first camera view");
+        let view = crate::Scenario::from_text(Path::new("task2-bare.toml"), &bare)
+            .unwrap()
+            .cameras[0]
+            .world_from_camera
+            .translation
+            .vector;
+        assert_eq!(eye, view);
+        assert_eq!(
+            plain.operator,
+            graspcue_model::teleop::operator::OperatorParams {
+                eye_m: Some(eye),
+                ..Default::default()
+            }
+        );
+        assert_eq!(plain.hg1, Hg1Params::default());
+        assert_eq!(plain.hg2, Hg2Params::default());
+        assert_eq!(
+            plain.guide,
+            GuideParams {
+                cost_weight: P9_COST_WEIGHT,
+                ..GuideParams::default()
+            }
+        );
+        assert_eq!(plain.master, MasterKind::default());
+        assert_eq!(plain.render, RenderLimits::default());
+        assert_eq!(plain.log, LogRates::default());
+        assert_eq!(plain.p6, Projection::CancelAlongVelocity);
+        assert_eq!(plain.intuitive_grasp, None);
+
+        let table = |x: toml::Value| match x {
+            toml::Value::Table(t) => t,
+            _ => unreachable!("a section serializes as a table"),
+        };
+        let impedance = "[master]\nkind = \"impedance\"";
+        let sections: Vec<(&str, &str, toml::Table)> = vec![
+            (
+                "trial",
+                "",
+                table(toml::Value::try_from(TrialSection::default()).unwrap()),
+            ),
+            (
+                "operator",
+                "",
+                table(toml::Value::try_from(OperatorSection::default()).unwrap()),
+            ),
+            (
+                "policy.hg1",
+                "",
+                table(toml::Value::try_from(Hg1Section::default()).unwrap()),
+            ),
+            (
+                "policy.guide",
+                "",
+                table(toml::Value::try_from(GuideSection::default()).unwrap()),
+            ),
+            (
+                "policy.p7",
+                "",
+                table(toml::Value::try_from(Hg2Section::default()).unwrap()),
+            ),
+            (
+                "master",
+                "",
+                table(toml::Value::try_from(PandaMasterSection::default()).unwrap()),
+            ),
+            (
+                "master",
+                impedance,
+                table(toml::Value::try_from(ImpedanceMasterSection::default()).unwrap()),
+            ),
+            (
+                "log",
+                "",
+                table(toml::Value::try_from(LogSection::default()).unwrap()),
+            ),
+        ];
+        let mut fields = 0;
+        for (name, header, defaults) in &sections {
+            let head = if header.is_empty() {
+                format!("[{name}]")
+            } else {
+                header.to_string()
+            };
+            let base = load(header);
+            assert_eq!(differing(&load(&head), &base), vec![], "empty [{name}]");
+            for (field, value) in defaults {
+                let Some(new) = other(value) else { continue };
+                let changed = load(&format!("{head}\n{field} = {new}"));
+                let diff = differing(&base, &changed);
+                // The one field that is two values by design: the impedance device's force
+                // limit is also what it renders of a cue (`render.max_force_n`).
+                let values = if !header.is_empty() && field == "max_force_n" {
+                    2
+                } else {
+                    1
+                };
+                assert_eq!(diff.len(), values, "[{name}] {field} = {new}: {diff:?}");
+                fields += 1;
+            }
+        }
+        // Every numeric and boolean field was tried (the sections' sizes today: 5 + 32 + 11 +
+        // 6 + 10 + 4 + 13 + 2; the count follows the types, so a new field is tried too).
+        assert!(fields >= 80, "{fields} fields tried");
     }
 }

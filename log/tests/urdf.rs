@@ -4,7 +4,7 @@ use graspcue_model::panda::Model;
 
 #[test]
 fn committed_urdf_is_up_to_date() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/robots/panda.urdf");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../datasets/robots/panda.urdf");
     let committed = std::fs::read_to_string(path).expect("datasets/robots/panda.urdf exists");
     let generated = graspcue_log::urdf::panda_urdf(&Model::panda_with_hand());
     assert!(
