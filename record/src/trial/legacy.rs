@@ -1,238 +1,29 @@
-//! One trial of the simulated teleop loop, in sim time at the scenario's `dt` (1 kHz).
-//!
-//! Signal path per tick: the operator (reading a delayed percept of the slave's hand and the
-//! cue it feels) → hand wrench on the master → master dynamics → coupling → slave dynamics; the
-//! policy's cue is computed from the state at the start of the tick and acts on the master in
-//! the same tick. Everything logged for tick `k` is the state at `t_k = k dt` and what was
-//! computed from it, so replay can recompute the cue from the logged joint states.
-//!
-//! Phases: reach-to-grasp (operator in control, cues on) → grasp (the gripper closes at its
-//! real speed; the operator holds) → post-grasp (the autonomous motion `^r x_c(t) · ^c x_g`,
-//! `^c x_g = (^r x_c)⁻¹ ^r x_e` at the moment the fingers closed, its joint path solved from
-//! the slave's actual configuration, tracked by the slave, with the ground-truth contact check
-//! of the executed motion) → done. Outcomes: success, collision (link, obstacle, time), IK
-//! failure (the post-grasp path has no clean solution from the slave's configuration), timeout
-//! (no grasp within `timeout_secs`).
-//!
-//! Everything before the first tick happens before it: the plan (cameras, LoCoMo pool, offline
-//! costs and classes, `q_d` of every desired candidate) is an input.
+//! TEMPORARY (removed in the next commit): the loop as it was before the `Trial` state machine,
+//! one function, kept only so that `tests::same_log_as_the_function_it_replaces` can compare
+//! the two byte for byte on the cases the golden logs do not cover. `stop_at_tick` stands in
+//! for a stop flag set before that tick.
+#![allow(clippy::all)]
 
-use crate::grasps::GraspPlan;
+use super::targets::{guidance, operator_targets, target_class, target_of};
+use super::{log_err, GraspChoice, Outcome, TrialInput, TrialResult};
 use crate::RecordError;
-use graspcue_log::mcap_write::{WriteSummary, WriterOptions};
 use graspcue_log::msgs::TrialEvent;
-use graspcue_log::scenario::Scenario;
-use graspcue_log::trial_log::{MasterLayout, MasterSample, TrialLog};
-use graspcue_model::contact::{Contact, ContactChecker};
-use graspcue_model::evaluate::GraspClass;
+use graspcue_log::trial_log::{MasterSample, TrialLog};
+use graspcue_model::contact::ContactChecker;
 use graspcue_model::panda::{fk, frame_jacobian_into, Data, FrameId, Jacobian, JointVector, Model};
-use graspcue_model::teleop::cue::{
-    cue_after_fk, secs_of_nanos, CueLaw, CueMemory, Guidance, PlannedGrasp, Policy,
-};
+use graspcue_model::teleop::cue::{cue_after_fk, secs_of_nanos, CueLaw, CueMemory, Policy};
 use graspcue_model::teleop::device::{
     cartesian_slave_step, coupling_wrench, impedance_device_step, impedance_feedforward_wrench,
     panda_master_step, track_joints_step, ArmState, DeviceState, Feedforward, JointTracking,
     WorkspaceMap,
 };
 use graspcue_model::teleop::motion::PoseReference;
-use graspcue_model::teleop::operator::{
-    hand_wrench, Decision, Operator, OperatorTarget, OperatorTask, Percept,
-};
+use graspcue_model::teleop::operator::{hand_wrench, Decision, Operator, OperatorTask, Percept};
 use graspcue_model::teleop::{MasterKind, Vector6};
 use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Where the Panda master stands in the world (beside the slave, as in seed 000 Fig. 1); its
-/// joint space is the slave's.
-pub fn master_base() -> Isometry3<f64> {
-    Isometry3::translation(0.0, 1.0, 0.0)
-}
-
-/// How a trial ended.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
-    Success,
-    Collision(Contact),
-    IkFailure,
-    Timeout,
-    /// Stopped from outside (Ctrl-C); the log is finished up to here.
-    Interrupted,
-}
-
-impl Outcome {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Outcome::Success => "success",
-            Outcome::Collision(_) => "collision",
-            Outcome::IkFailure => "ik_failure",
-            Outcome::Timeout => "timeout",
-            Outcome::Interrupted => "interrupted",
-        }
-    }
-}
-
-/// The candidate the operator grasped.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GraspChoice {
-    /// Index in the pool (its rank by LoCoMo score); `None` for the scenario's intuitive grasp
-    /// when the operator took it though the planner did not propose it.
-    pub rank: Option<usize>,
-    pub object: String,
-    pub class: GraspClass,
-    /// The candidate's offline `H` (infinite when its path is not clean).
-    pub cost_h: f64,
-    /// `H` of the grasp actually made (`^c x_g` from the hand pose, path from the slave's
-    /// configuration).
-    pub actual_cost_h: f64,
-    /// The grasp as made, `^c x_g = (^r x_c)⁻¹ ^r x_e` when the fingers closed.
-    pub com_from_grasp: Isometry3<f64>,
-}
-
-/// What a trial produced.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrialResult {
-    pub outcome: Outcome,
-    pub time_to_grasp_secs: Option<f64>,
-    pub sim_secs: f64,
-    pub grasp: Option<GraspChoice>,
-    pub retargets: u32,
-    /// Length of the slave hand's path during the reach, m.
-    pub hand_path_m: f64,
-    pub ticks: u64,
-}
-
-/// A trial's inputs: the scenario, its plan, the policy, the seed.
-#[derive(Clone, Copy)]
-pub struct TrialInput<'a> {
-    pub scenario: &'a Scenario,
-    pub plan: &'a GraspPlan,
-    pub policy: Policy,
-    pub seed: u64,
-}
-
-/// The classified candidates of the carried object, as the cue laws see them.
-pub fn guidance(scenario: &Scenario, plan: &GraspPlan) -> Guidance {
-    let pool: Vec<PlannedGrasp> = plan
-        .candidates
-        .iter()
-        .enumerate()
-        .map(|(i, c)| PlannedGrasp {
-            world_from_grasp: c.world_from_grasp,
-            world_from_pregrasp: c.world_from_pregrasp,
-            score: c.score,
-            opening_m: c.opening_m,
-            object: c.object,
-            class: plan.classes.get(i).copied().unwrap_or(GraspClass::Unknown),
-            evaluation: plan.evaluations[i].clone(),
-        })
-        .collect();
-    Guidance::build(scenario.hg1_task(), &pool)
-}
-
-/// The operator's targets: the carried object's pool candidates (`index` = pool index) and,
-/// when the scenario names an intuitive grasp, that grasp itself (`index` = the pool's size): a
-/// person without cues grasps where intuition says, whether or not the planner proposed it.
-/// The first target is the intuitive grasp, else the candidate nearest the hand.
-pub fn operator_targets(
-    scenario: &Scenario,
-    plan: &GraspPlan,
-    world_from_hand: &Isometry3<f64>,
-) -> (Vec<OperatorTarget>, usize) {
-    let object = scenario.task.as_ref().map(|t| t.object);
-    let mut targets: Vec<OperatorTarget> = plan
-        .candidates
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| object.is_none() || c.object == object)
-        .map(|(i, c)| OperatorTarget {
-            index: i,
-            world_from_grasp: c.world_from_grasp,
-            opening_m: c.opening_m,
-        })
-        .collect();
-    if let Some(g) = intuitive_grasp(scenario) {
-        targets.push(OperatorTarget {
-            index: plan.candidates.len(),
-            world_from_grasp: scenario.scene.objects[g.object].world_from_com * g.com_from_grasp,
-            opening_m: g.opening_m,
-        });
-        return (targets.clone(), targets.len() - 1);
-    }
-    let first = targets
-        .iter()
-        .enumerate()
-        .min_by(|(_, a), (_, b)| {
-            let da =
-                (a.world_from_grasp.translation.vector - world_from_hand.translation.vector).norm();
-            let db =
-                (b.world_from_grasp.translation.vector - world_from_hand.translation.vector).norm();
-            da.total_cmp(&db)
-        })
-        .map(|(k, _)| k)
-        .unwrap_or(0);
-    (targets, first)
-}
-
-/// The scenario's intuitive grasp (`[operator] intuitive_grasp`), if named.
-pub fn intuitive_grasp(scenario: &Scenario) -> Option<&graspcue_log::scenario::NamedGrasp> {
-    scenario
-        .trial
-        .intuitive_grasp
-        .and_then(|g| scenario.grasps.get(g))
-}
-
-/// The pose and closing width of an operator target `index` (see [`operator_targets`]).
-fn target_of(scenario: &Scenario, plan: &GraspPlan, index: usize) -> Option<(Isometry3<f64>, f64)> {
-    match plan.candidates.get(index) {
-        Some(c) => Some((c.world_from_grasp, c.opening_m)),
-        None => intuitive_grasp(scenario).map(|g| {
-            (
-                scenario.scene.objects[g.object].world_from_com * g.com_from_grasp,
-                g.opening_m,
-            )
-        }),
-    }
-}
-
-/// The offline cost and class of an operator target: a pool candidate's from the plan; the
-/// intuitive grasp's evaluated like the pool and classed against the pool's median.
-fn target_class(
-    scenario: &Scenario,
-    plan: &GraspPlan,
-    index: usize,
-) -> Result<(f64, GraspClass), RecordError> {
-    if index < plan.candidates.len() {
-        let h = plan.evaluations[index]
-            .as_ref()
-            .map(|e| if e.reachable { e.cost_h } else { f64::INFINITY })
-            .unwrap_or(f64::NAN);
-        return Ok((
-            h,
-            plan.classes
-                .get(index)
-                .copied()
-                .unwrap_or(GraspClass::Unknown),
-        ));
-    }
-    let Some(g) = intuitive_grasp(scenario) else {
-        return Ok((f64::NAN, GraspClass::Unknown));
-    };
-    let model = Model::panda_with_hand();
-    let mut data = Data::new(&model);
-    let h = match scenario.evaluate_grasp(&model, &mut data, &g.com_from_grasp, g.opening_m) {
-        Some(Ok(e)) if e.path.reachable() => e.cost.total,
-        Some(Ok(_)) => f64::INFINITY,
-        Some(Err(e)) => return Err(RecordError::Scene(e.to_string())),
-        None => f64::NAN,
-    };
-    let mut costs = crate::grasps::class_costs(&plan.evaluations);
-    costs.push(Some(h));
-    let classes = graspcue_model::evaluate::classify(&costs);
-    Ok((h, classes.last().copied().unwrap_or(GraspClass::Unknown)))
-}
 
 /// The master's state (one per trial; the size difference of the variants does not matter).
 #[allow(clippy::large_enum_variant)]
@@ -295,19 +86,16 @@ fn tick_nanos(k: u64, dt_nanos: u64) -> u64 {
     k * dt_nanos
 }
 
-fn log_err(e: graspcue_log::LogError) -> RecordError {
-    RecordError::Log(e.to_string())
-}
-
 /// Settling time after the post-grasp motion ends, s.
 const SETTLE_SECS: f64 = 0.2;
 
 /// Run one trial, writing every tick into `log`. `stop` is polled every tick (Ctrl-C): when
 /// set, the trial ends as [`Outcome::Interrupted`] and the log stays valid.
-pub fn run_trial(
+pub fn run_trial_legacy(
     input: &TrialInput<'_>,
     log: &mut TrialLog,
     stop: &AtomicBool,
+    stop_at_tick: Option<u64>,
 ) -> Result<TrialResult, RecordError> {
     let scenario = input.scenario;
     let plan = input.plan;
@@ -433,7 +221,7 @@ pub fn run_trial(
     let outcome = loop {
         let t = k as f64 * dt;
         let stamp = tick_nanos(k, dt_nanos);
-        if stop.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) || stop_at_tick == Some(k) {
             break Outcome::Interrupted;
         }
         // Kinematics of the slave (and the Panda master) at the start of the tick.
@@ -894,270 +682,198 @@ pub fn run_trial(
     })
 }
 
-/// The log layout of a master.
-pub fn master_layout(kind: &MasterKind) -> MasterLayout {
-    match kind {
-        MasterKind::Panda { .. } => MasterLayout::Panda {
-            world_from_base: master_base(),
-        },
-        MasterKind::Impedance { .. } => MasterLayout::Impedance,
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasps::{plan_grasps, GraspPlan};
+    use crate::trial::{master_layout, run_trial, trial_log_header, Trial};
+    use graspcue_log::scenario::Scenario;
+    use graspcue_model::teleop::cue::PolicyId;
+    use std::path::{Path, PathBuf};
+
+    fn tmp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("graspcue-legacy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
     }
-}
 
-/// The policy's parameters as metadata entries (`policy.<name>`).
-pub fn policy_metadata(policy: &Policy) -> Vec<(String, String)> {
-    let mut entries: Vec<(String, String)> = match &policy.law {
-        CueLaw::None => return Vec::new(),
-        CueLaw::Guide(g) => [
-            ("stiffness_n_per_m", g.stiffness_n_per_m),
-            ("damping_n_s_per_m", g.damping_n_s_per_m),
-            ("stiffness_nm_per_rad", g.stiffness_nm_per_rad),
-            ("damping_nm_s_per_rad", g.damping_nm_s_per_rad),
-            ("hysteresis", g.hysteresis),
-            ("cost_weight", g.cost_weight),
-        ]
-        .iter()
-        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
-        .collect(),
-        CueLaw::Hg1(h) => [
-            ("km", h.km),
-            ("damping_n_s_per_m", h.damping_n_s_per_m),
-            ("damping_nm_s_per_rad", h.damping_nm_s_per_rad),
-            ("update_period_secs", h.update_period_secs),
-            ("velocity_floor_m_per_s", h.velocity_floor_m_per_s),
-            ("d1_m", h.d1_m),
-            ("d2_m", h.d2_m),
-            ("sigma_per_m2", h.sigma_per_m2),
-            ("ik_iterations", h.ik_iterations as f64),
-        ]
-        .iter()
-        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
-        .chain([
-            (
-                "policy.projection".to_string(),
-                format!("{:?}", h.projection),
-            ),
-            ("policy.fade_in".to_string(), h.fade_in.to_string()),
-        ])
-        .collect(),
-        CueLaw::Hg2(h) => [
-            ("kp_nm_per_rad", h.kp_nm_per_rad),
-            ("kv_nm_s_per_rad", h.kv_nm_s_per_rad),
-            ("kr_nm", h.kr_nm),
-            ("d_r_m", h.d_r_m),
-            ("d1_m", h.d1_m),
-            ("d2_m", h.d2_m),
-            ("sigma_per_m2", h.sigma_per_m2),
-            ("switch_margin_m", h.switch_margin_m),
-            ("rotation_weight_m_per_rad", h.rotation_weight_m_per_rad),
-            ("blend_secs", h.blend_secs),
-        ]
-        .iter()
-        .map(|(k, v)| (format!("policy.{k}"), format!("{v}")))
-        .chain(std::iter::once((
-            "policy.reading".to_string(),
-            h.reading.as_str().to_string(),
-        )))
-        .collect(),
-    };
-    entries.push((
-        "policy.max_cue_force_n".to_string(),
-        format!("{}", policy.render.max_force_n),
-    ));
-    entries
-}
-
-/// Plan, then record one trial into `out`: the grasp plan of the scenario with `seed` (camera
-/// noise: stream 0 of the seed; the operator: stream 1), the trial, the finished log.
-pub fn record_trial(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    policy: Policy,
-    seed: u64,
-    out: &Path,
-    stop: &AtomicBool,
-) -> Result<(TrialResult, WriteSummary), RecordError> {
-    record_trial_with(
-        scenario,
-        scenario_path,
-        policy,
-        seed,
-        out,
-        stop,
-        RecordExtras::default(),
-    )
-}
-
-/// What a recording may add that leaves the trial itself unchanged (same seed, same ticks,
-/// same messages but for the URDF).
-#[derive(Default)]
-pub struct RecordExtras {
-    /// `/robot_description` with franka_description's visual meshes under this URI prefix
-    /// ([`graspcue_log::urdf::panda_urdf_with_meshes`]; the run metadata `urdf_meshes` says
-    /// so, for verify and golden re-recording) instead of the primitive URDF.
-    pub urdf_mesh_uri: Option<String>,
-    /// Sees every message as it is written (the live Rerun stream of `graspcue record`).
-    pub tap: Option<Box<dyn graspcue_log::mcap_write::WriteTap>>,
-    /// Run-metadata entries added to the log (a sweep point's: [`crate::sweep`]); they change
-    /// neither the trial nor what verify recomputes (the scenario text the log carries does).
-    pub run_extra: std::collections::BTreeMap<String, String>,
-}
-
-/// The run metadata key of [`RecordExtras::urdf_mesh_uri`].
-pub const URDF_MESHES_KEY: &str = "urdf_meshes";
-
-/// [`record_trial`] with [`RecordExtras`].
-pub fn record_trial_with(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    policy: Policy,
-    seed: u64,
-    out: &Path,
-    stop: &AtomicBool,
-    extras: RecordExtras,
-) -> Result<(TrialResult, WriteSummary), RecordError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let plan = crate::grasps::plan_grasps(scenario, &mut rng)?;
-    record_planned(
-        scenario,
-        scenario_path,
-        &plan,
-        policy,
-        seed,
-        out,
-        stop,
-        extras,
-    )
-}
-
-/// The header of a trial log: the plan's grasp-log header without its planning-time `/tf`,
-/// with the policy, its parameters, the master and `command = record` in the run metadata.
-pub fn trial_log_header(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    plan: &GraspPlan,
-    policy: &Policy,
-    seed: u64,
-) -> Result<graspcue_log::grasp_log::GraspLogInput, RecordError> {
-    let mut header = plan.log_input(scenario, scenario_path, seed, 0.0)?;
-    // The loop writes /tf from its first tick (fingers open); the planning-time frames would
-    // duplicate t = 0 with the fingers half closed.
-    header.transforms = None;
-    header.run.policy = policy.id.to_string();
-    header.run.extra.insert("command".into(), "record".into());
-    header
-        .run
-        .extra
-        .insert("master".into(), scenario.trial.master.as_str().into());
-    for (k, v) in policy_metadata(policy) {
-        header.run.extra.insert(k, v);
+    fn create_log(input: &TrialInput<'_>, path: &Path) -> TrialLog {
+        let header = trial_log_header(
+            input.scenario,
+            &input.scenario.path,
+            input.plan,
+            &input.policy,
+            input.seed,
+        )
+        .unwrap();
+        TrialLog::create(
+            path,
+            &graspcue_log::mcap_write::WriterOptions::default(),
+            &header,
+            master_layout(&input.scenario.trial.master),
+            input.policy.id.as_str(),
+        )
+        .unwrap()
     }
-    Ok(header)
-}
 
-/// [`record_trial_with`] with the plan of `(scenario, seed)` made beforehand (a study shares
-/// one plan between the policies of a seed; the log is the same byte for byte).
-#[allow(clippy::too_many_arguments)]
-pub fn record_trial_with_plan(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    plan: &GraspPlan,
-    policy: Policy,
-    seed: u64,
-    out: &Path,
-    stop: &AtomicBool,
-    extras: RecordExtras,
-) -> Result<(TrialResult, WriteSummary), RecordError> {
-    record_planned(
-        scenario,
-        scenario_path,
-        plan,
-        policy,
-        seed,
-        out,
-        stop,
-        extras,
-    )
-}
+    /// The new loop driven by hand, interrupted before tick `stop_at`.
+    fn run_new(input: &TrialInput<'_>, log: &mut TrialLog, stop_at: u64) -> TrialResult {
+        let mut trial = Trial::new(input).unwrap();
+        let object = trial.object_name().to_string();
+        while trial.outcome().is_none() {
+            let entries = if trial.ticks() == stop_at {
+                trial.interrupt()
+            } else {
+                trial.tick().unwrap()
+            };
+            for e in entries {
+                e.write(log, &object).unwrap();
+            }
+        }
+        trial.result().unwrap()
+    }
 
-#[allow(clippy::too_many_arguments)]
-fn record_planned(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    plan: &GraspPlan,
-    policy: Policy,
-    seed: u64,
-    out: &Path,
-    stop: &AtomicBool,
-    extras: RecordExtras,
-) -> Result<(TrialResult, WriteSummary), RecordError> {
-    let mut header = trial_log_header(scenario, scenario_path, plan, &policy, seed)?;
-    for (k, v) in extras.run_extra {
-        header.run.extra.insert(k, v);
-    }
-    if let Some(uri) = extras.urdf_mesh_uri {
-        header.urdf = graspcue_log::urdf::panda_urdf_with_meshes(&Model::panda_with_hand(), &uri);
-        header.run.extra.insert(URDF_MESHES_KEY.into(), uri);
-    }
-    let mut log = TrialLog::create_with_tap(
-        out,
-        &WriterOptions::default(),
-        &header,
-        master_layout(&scenario.trial.master),
-        policy.id.as_str(),
-        extras.tap,
-    )
-    .map_err(log_err)?;
-    let result = run_trial(
-        &TrialInput {
+    /// Both loops on one case: the same result, the same bytes.
+    fn same(
+        tag: &str,
+        scenario: &Scenario,
+        plan: Option<&GraspPlan>,
+        policy: PolicyId,
+        seed: u64,
+        stop_at: Option<u64>,
+    ) -> TrialResult {
+        let own;
+        let plan = match plan {
+            Some(p) => p,
+            None => {
+                own = plan_grasps(scenario, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+                &own
+            }
+        };
+        let input = TrialInput {
             scenario,
             plan,
-            policy,
+            policy: scenario.trial.policy(policy).unwrap(),
             seed,
-        },
-        &mut log,
-        stop,
-    )?;
-    let summary = log.finish().map_err(log_err)?;
-    Ok((result, summary))
-}
+        };
+        let (a, b) = (
+            tmp(&format!("{tag}-old.mcap")),
+            tmp(&format!("{tag}-new.mcap")),
+        );
+        let mut log = create_log(&input, &a);
+        let old = run_trial_legacy(&input, &mut log, &AtomicBool::new(false), stop_at).unwrap();
+        log.finish().unwrap();
+        let mut log = create_log(&input, &b);
+        let new = match stop_at {
+            None => run_trial(&input, &mut log, &AtomicBool::new(false)).unwrap(),
+            Some(k) => run_new(&input, &mut log, k),
+        };
+        log.finish().unwrap();
+        assert_eq!(old, new, "{tag}");
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "{tag}: the logs differ"
+        );
+        eprintln!(
+            "{tag}: {} after {} ticks, same bytes",
+            new.outcome.as_str(),
+            new.ticks
+        );
+        let _ = (std::fs::remove_file(&a), std::fs::remove_file(&b));
+        new
+    }
 
-impl TrialResult {
-    /// The `graspcue record` report of this result.
-    pub fn report(
-        &self,
-        scenario: &Scenario,
-        policy: &Policy,
-        seed: u64,
-        log: &Path,
-    ) -> graspcue_log::trial_report::TrialReport {
-        use graspcue_log::trial_report::{CollisionSummary, GraspSummary, TrialReport};
-        TrialReport {
-            scenario: scenario.file.name.clone(),
-            policy: policy.id.to_string(),
-            master: scenario.trial.master.as_str().to_string(),
-            seed,
-            outcome: self.outcome.as_str().to_string(),
-            time_to_grasp_secs: self.time_to_grasp_secs,
-            sim_secs: self.sim_secs,
-            grasp: self.grasp.as_ref().map(|g| GraspSummary {
-                rank: g.rank,
-                object: g.object.clone(),
-                class: g.class.as_str().to_string(),
-                cost_h: g.cost_h,
-                actual_cost_h: g.actual_cost_h,
-            }),
-            collision: match &self.outcome {
-                Outcome::Collision(c) => Some(CollisionSummary {
-                    link: c.link.clone(),
-                    obstacle: c.obstacle.clone(),
-                    time_secs: c.time_secs,
-                }),
-                _ => None,
-            },
-            retargets: self.retargets,
-            hand_path_m: self.hand_path_m,
-            log: log.display().to_string(),
+    fn load(name: &str) -> Scenario {
+        Scenario::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../datasets/scenarios")
+                .join(name),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn same_log_as_the_function_it_replaces() {
+        let task2 = load("task2.toml");
+        let task1 = load("task1.toml");
+        let clutter = load("clutter.toml");
+        let text = std::fs::read_to_string(&task2.path).unwrap();
+        let impedance = Scenario::from_text(
+            &task2.path,
+            &text.replace("[operator]", "[master]\nkind = \"impedance\"\n\n[operator]"),
+        )
+        .unwrap();
+        let mut outcomes = std::collections::BTreeSet::new();
+        for seed in [5, 6] {
+            let plan = plan_grasps(&task2, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+            let plan = Some(&plan);
+            for (tag, scenario) in [("panda", &task2), ("impedance", &impedance)] {
+                for policy in [
+                    PolicyId::P1,
+                    PolicyId::P2,
+                    PolicyId::P7,
+                    PolicyId::P8,
+                    PolicyId::P9,
+                ] {
+                    let r = same(
+                        &format!("{tag}-{policy}-{seed}"),
+                        scenario,
+                        plan,
+                        policy,
+                        seed,
+                        None,
+                    );
+                    outcomes.insert(r.outcome.as_str());
+                    // Interrupted in each phase.
+                    if let Some(t) = r.time_to_grasp_secs {
+                        let k = (t / scenario.trial.params.dt_secs).round() as u64;
+                        for stop in [k / 2, k, k + 1, k + 7, k + 600, r.ticks - 1] {
+                            same(
+                                &format!("{tag}-{policy}-{seed}-stop{stop}"),
+                                scenario,
+                                plan,
+                                policy,
+                                seed,
+                                Some(stop),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        same("t1-p7-18", &task1, None, PolicyId::P7, 18, None);
+        same("t1-p1-3", &task1, None, PolicyId::P1, 3, None);
+        same("clutter-p8-1", &clutter, None, PolicyId::P8, 1, None);
+        same("stop0", &task2, None, PolicyId::P7, 1, Some(0));
+        // Timeouts, for both masters.
+        for scenario in [&task2, &impedance] {
+            let mut s = scenario.clone();
+            s.trial.params.timeout_secs = 0.7;
+            let r = same("timeout", &s, None, PolicyId::P7, 3, None);
+            outcomes.insert(r.outcome.as_str());
+        }
+        // IK failures: the task's last waypoint out of the arm's reach.
+        for (tag, t) in [
+            ("panda", text.clone()),
+            (
+                "impedance",
+                text.replace("[operator]", "[master]\nkind = \"impedance\"\n\n[operator]"),
+            ),
+        ] {
+            let far = Scenario::from_text(
+                &task2.path,
+                &t.replace(
+                    "position_m = [0.42, 0.29, 0.02]",
+                    "position_m = [1.6, 0.29, 0.02]",
+                ),
+            )
+            .unwrap();
+            let r = same(&format!("ik-{tag}"), &far, None, PolicyId::P1, 2, None);
+            outcomes.insert(r.outcome.as_str());
+        }
+        eprintln!("outcomes: {outcomes:?}");
+        for o in ["success", "collision", "timeout", "ik_failure"] {
+            assert!(outcomes.contains(o), "no {o} among {outcomes:?}");
         }
     }
 }
