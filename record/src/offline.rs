@@ -93,10 +93,6 @@ fn source_err(opts: &OfflineOptions, what: String) -> RecordError {
     RecordError::Source(format!("{}: {what}", opts.source_name))
 }
 
-fn log_err(e: graspcue_log::LogError) -> RecordError {
-    RecordError::Log(e.to_string())
-}
-
 /// The arm of a joint-state message, by name, or why it is skipped.
 fn sample_of(
     js: &JointState,
@@ -198,13 +194,14 @@ pub fn offline_cues(
     opts: &OfflineOptions,
     out: &Path,
 ) -> Result<OfflineSummary, RecordError> {
-    let policy = scenario.trial.policy(opts.policy).ok_or_else(|| {
-        RecordError::Scene(format!(
-            "{}: policy {} is not available",
-            scenario_path.display(),
-            opts.policy
-        ))
-    })?;
+    let policy =
+        scenario
+            .trial
+            .policy(opts.policy)
+            .ok_or_else(|| RecordError::PolicyUnavailable {
+                scenario: Some(scenario_path.to_path_buf()),
+                policy: opts.policy,
+            })?;
     let topic_name = topic_of(source, opts)?;
     for c in source.channels.values().filter(|c| c.topic == topic_name) {
         if let Some(s) = source.schemas.get(&c.schema_id) {
@@ -272,11 +269,10 @@ pub fn offline_cues(
         .parent()
         .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
     {
-        return Err(RecordError::Log(format!(
-            "{}: the directory {} does not exist",
-            out.display(),
-            dir.display()
-        )));
+        return Err(RecordError::NoDirectory {
+            out: out.to_path_buf(),
+            dir: dir.to_path_buf(),
+        });
     }
     let file_name = out
         .file_name()
@@ -296,12 +292,10 @@ pub fn offline_cues(
         &tmp,
     )
     .and_then(|w| {
-        std::fs::rename(&tmp, out).map_err(|e| {
-            RecordError::Log(format!(
-                "renaming {} to {}: {e}",
-                tmp.display(),
-                out.display()
-            ))
+        std::fs::rename(&tmp, out).map_err(|source| RecordError::Rename {
+            from: tmp.clone(),
+            to: out.to_path_buf(),
+            source,
         })?;
         Ok(w)
     });
@@ -351,8 +345,7 @@ fn write_log(
         header,
         MasterLayout::None,
         input.policy.id.as_str(),
-    )
-    .map_err(log_err)?;
+    )?;
     for (i, e) in input.plan.evaluations.iter().enumerate() {
         if let Some(e) = e {
             log.cost(
@@ -362,11 +355,10 @@ fn write_log(
                 &e.gradient_object,
                 &e.gradient_base,
                 &e.nearest_seed_distance_m,
-            )
-            .map_err(log_err)?;
+            )?;
         }
     }
-    log.flush().map_err(log_err)?;
+    log.flush()?;
     // The carried object (at rest: the motion after a grasp is not known) for /tf.
     let object = scenario
         .task
@@ -405,24 +397,21 @@ fn write_log(
         );
         // `data` holds the fk of `s.q`.
         let hand = tcp_pose(&data);
-        log.joint_states(t, None, &s.q, &qd, &s.tau, s.opening_m)
-            .map_err(log_err)?;
+        log.joint_states(t, None, &s.q, &qd, &s.tau, s.opening_m)?;
         if let Some((h, gradient_object, gradient_base)) = &cue.cost {
-            log.cost(t, None, *h, gradient_object, gradient_base, &[])
-                .map_err(log_err)?;
+            log.cost(t, None, *h, gradient_object, gradient_base, &[])?;
             costs += 1;
         }
-        log.cue(t, &cue, &hand, series.due(t)).map_err(log_err)?;
+        log.cue(t, &cue, &hand, series.due(t))?;
         cues += 1;
         if let (true, Some((name, pose))) = (tf.due(t), &object) {
             let target = cue
                 .target
                 .and_then(|k| input.plan.candidates.get(k))
                 .map(|c| c.world_from_grasp);
-            log.tf(t, &s.q, s.opening_m, None, (name, pose), target.as_ref())
-                .map_err(log_err)?;
+            log.tf(t, &s.q, s.opening_m, None, (name, pose), target.as_ref())?;
         }
     }
-    let summary = log.finish().map_err(log_err)?;
+    let summary = log.finish()?;
     Ok((cues, costs, differences, summary.file_bytes))
 }

@@ -126,8 +126,10 @@ pub fn run_study(
     on_done: &(dyn Fn(&StudyRecord) + Sync),
 ) -> Result<Vec<StudyRecord>, RecordError> {
     for s in scenarios {
-        std::fs::create_dir_all(&s.out)
-            .map_err(|e| RecordError::Log(format!("{}: {e}", s.out.display())))?;
+        std::fs::create_dir_all(&s.out).map_err(|source| RecordError::CreateDir {
+            path: s.out.clone(),
+            source,
+        })?;
     }
     // Group by (plan key, seed): one plan per group, shared by the scenarios whose plans are
     // the same (a sweep's points that change only trial sections).
@@ -142,10 +144,7 @@ pub fn run_study(
             None => groups.push(vec![t]),
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| RecordError::Log(format!("thread pool: {e}")))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
     let results: Vec<Result<Vec<StudyRecord>, RecordError>> = pool.install(|| {
         groups
             .par_iter()
@@ -166,7 +165,11 @@ pub fn run_study(
                     let study_scenario = &scenarios[t.scenario];
                     let (scenario, path) = (&study_scenario.scenario, &study_scenario.path);
                     let policy = scenario.trial.policy(t.policy).ok_or_else(|| {
-                        RecordError::Scene(format!("policy {} is not available", t.policy))
+                        let policy = t.policy;
+                        RecordError::PolicyUnavailable {
+                            scenario: None,
+                            policy,
+                        }
                     })?;
                     let log = study_scenario.out.join(log_name(scenario, t));
                     let extras = RecordExtras {

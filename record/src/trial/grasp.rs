@@ -74,8 +74,7 @@ impl Trial<'_> {
             self.opening,
             &scenario.cost,
             &self.slave.q,
-        )
-        .map_err(|e| RecordError::Scene(e.to_string()))?;
+        )?;
         self.entries.push(Entry::Cost {
             stamp_nanos: stamp_next,
             index: None,

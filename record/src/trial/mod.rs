@@ -121,10 +121,6 @@ pub struct TrialInput<'a> {
     pub seed: u64,
 }
 
-pub(crate) fn log_err(e: graspcue_log::LogError) -> RecordError {
-    RecordError::Log(e.to_string())
-}
-
 /// Run one trial, writing every tick into `log`. `stop` is polled every tick (Ctrl-C): when
 /// set, the trial ends as [`Outcome::Interrupted`] and the log stays valid.
 pub fn run_trial(
@@ -143,14 +139,12 @@ pub fn run_trial(
         };
         // What the tick gave, also when it failed part way (as far as it got).
         for e in trial.entries() {
-            e.write(log, &object).map_err(log_err)?;
+            e.write(log, &object)?;
         }
         ticked?;
     }
     Ok(trial.result().expect("the trial is done"))
 }
 
-#[cfg(test)]
-mod legacy;
 #[cfg(test)]
 mod tests;

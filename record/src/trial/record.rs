@@ -2,7 +2,7 @@
 //! the run metadata), the log's layout, and [`record_trial`] and its variants around
 //! [`run_trial`].
 
-use super::{log_err, master_base, run_trial, Outcome, TrialInput, TrialResult};
+use super::{master_base, run_trial, Outcome, TrialInput, TrialResult};
 use crate::grasps::GraspPlan;
 use crate::RecordError;
 use graspcue_log::mcap_write::{WriteSummary, WriterOptions};
@@ -228,8 +228,7 @@ fn record_planned(
         master_layout(&scenario.trial.master),
         policy.id.as_str(),
         extras.tap,
-    )
-    .map_err(log_err)?;
+    )?;
     let result = run_trial(
         &TrialInput {
             scenario,
@@ -240,7 +239,7 @@ fn record_planned(
         &mut log,
         stop,
     )?;
-    let summary = log.finish().map_err(log_err)?;
+    let summary = log.finish()?;
     Ok((result, summary))
 }
 

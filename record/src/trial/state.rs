@@ -152,12 +152,10 @@ impl<'a> Trial<'a> {
         let dt_nanos = (dt * 1e9).round() as u64;
         let tf_every = ((scenario.trial.log.tf_period_secs / dt).round() as u64).max(1);
         let series_every = ((scenario.trial.log.series_period_secs / dt).round() as u64).max(1);
-        let task = scenario.task.as_ref().ok_or_else(|| {
-            RecordError::Scene(format!(
-                "{}: a trial needs a [task] (the post-grasp motion)",
-                scenario.path.display()
-            ))
-        })?;
+        let task = scenario
+            .task
+            .as_ref()
+            .ok_or_else(|| RecordError::NoTask(scenario.path.clone()))?;
         let object_name = scenario.scene.objects[task.object].name.clone();
         let world_from_object_rest = scenario.scene.objects[task.object].world_from_com;
         let model = Model::panda_with_hand();
@@ -189,10 +187,10 @@ impl<'a> Trial<'a> {
         let guidance = guidance(scenario, plan);
         let (targets, first) = operator_targets(scenario, plan, &world_from_start);
         if targets.is_empty() {
-            return Err(RecordError::Scene(format!(
-                "{}: the pool has no candidate on {object_name:?}",
-                scenario.path.display()
-            )));
+            return Err(RecordError::NoCandidate {
+                path: scenario.path.clone(),
+                object: object_name,
+            });
         }
         let operator_task = OperatorTask {
             // The grasp alternatives a person weighs: the scenario's named grasps on the object

@@ -127,7 +127,7 @@ pub(super) fn target_class(
     let h = match scenario.evaluate_grasp(&model, &mut data, &g.com_from_grasp, g.opening_m) {
         Some(Ok(e)) if e.path.reachable() => e.cost.total,
         Some(Ok(_)) => f64::INFINITY,
-        Some(Err(e)) => return Err(RecordError::Scene(e.to_string())),
+        Some(Err(e)) => return Err(e.into()),
         None => f64::NAN,
     };
     let mut costs = crate::grasps::class_costs(&plan.evaluations);

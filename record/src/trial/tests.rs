@@ -208,7 +208,11 @@ fn the_reach_ends_in_the_grasp_phase_when_the_operator_decides_to_close() {
     assert!(trial.opening_m() < scenario.trial.params.open_width_m);
     let mut data = Data::new(&trial.model);
     fk(&trial.model, &mut data, &scenario.q_start);
-    let start = data.world_from(FrameId::Tcp).to_isometry().translation.vector;
+    let start = data
+        .world_from(FrameId::Tcp)
+        .to_isometry()
+        .translation
+        .vector;
     assert!(trial.hand_path_m >= (trial.last_hand - start).norm());
 }
 
@@ -337,7 +341,7 @@ fn the_post_grasp_phase_carries_the_object_along_the_task_and_ends_as_the_golden
                     let planned = task.trajectory.pose_at(task.trajectory.start_secs() + tau);
                     let off =
                         (planned.translation.vector - world_from_object.translation.vector).norm();
-                    assert!(off < 0.02, "{golden} tick {k}: {off} m off the task");
+                    assert!(off < 0.005, "{golden} tick {k}: {off} m off the task");
                     worst = worst.max(off);
                     frames += 1;
                 }
