@@ -55,8 +55,7 @@ pub fn log_input(
             0,
         )),
         scene: grasp_report::scene_markers(&scenario.scene, 0),
-        cloud: grasp_report::cloud_msg(&plan.cloud, 0)
-            .map_err(|e| RecordError::Log(e.to_string()))?,
+        cloud: grasp_report::cloud_msg(&plan.cloud, 0)?,
         candidates,
         ranking,
         run: RunMetadata {
