@@ -217,3 +217,60 @@ fn scenario_is_domain_and_log_is_formats() {
         assert!(!log.contains(f), "graspcue-log depends on {f}");
     }
 }
+
+/// The code map names every source file: each `*.rs` under a crate's `src/` appears in
+/// ARCHITECTURE.md by its name in backticks (a `mod.rs` or `lib.rs` by its directory), so a
+/// file added without a line in the map fails here.
+#[test]
+fn the_code_map_names_every_source_file() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let map = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        let mut entries: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    for krate in [
+        ".", "model", "scenario", "log", "record", "replay", "analyze", "python",
+    ] {
+        walk(&root.join(krate).join("src"), &mut files);
+    }
+    assert!(files.len() > 100, "{} source files", files.len());
+    let mut missing = Vec::new();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        let dir = f
+            .parent()
+            .and_then(|d| d.file_name())
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let named = match name.as_str() {
+            // A crate root or a module directory's root: the directory names it.
+            "lib.rs" | "main.rs" => true,
+            "mod.rs" => map.contains(&format!("`{dir}/`")) || map.contains(&format!("{dir}/`")),
+            _ => {
+                map.contains(&format!("`{name}`"))
+                    || map.contains(&format!("{name}`"))
+                    || map.contains(&format!("`{dir}/{name}`"))
+            }
+        };
+        if !named {
+            missing.push(f.strip_prefix(root).unwrap().display().to_string());
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md does not name {missing:?}"
+    );
+}

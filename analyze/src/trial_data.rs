@@ -649,16 +649,7 @@ fn top_shape(m: &Marker) -> Option<TopShape> {
     } else {
         ShapeKind::Object
     };
-    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        m.pose.orientation.w,
-        m.pose.orientation.x,
-        m.pose.orientation.y,
-        m.pose.orientation.z,
-    ));
-    let iso = nalgebra::Isometry3::from_parts(
-        nalgebra::Translation3::new(m.pose.position.x, m.pose.position.y, m.pose.position.z),
-        q,
-    );
+    let iso = m.pose.to_isometry();
     let xy = |p: Point3<f64>| {
         let w = iso * p;
         [w.x, w.y]

@@ -185,11 +185,9 @@ impl GraspReport<'_> {
             .enumerate()
             .map(|(i, c)| {
                 let eval = self.evaluations.get(i).and_then(|e| e.as_ref());
-                let class = match self.classes.get(i) {
-                    Some(GraspClass::Desired) => GraspCandidateMsg::CLASS_DESIRED,
-                    Some(GraspClass::Undesired) => GraspCandidateMsg::CLASS_UNDESIRED,
-                    _ => GraspCandidateMsg::CLASS_UNKNOWN,
-                };
+                let class = GraspCandidateMsg::class_code(
+                    self.classes.get(i).copied().unwrap_or(GraspClass::Unknown),
+                );
                 GraspCandidateMsg {
                     index: i as u32,
                     object: c
@@ -233,20 +231,7 @@ impl GraspReport<'_> {
 }
 
 pub fn pose_msg(p: &Isometry3<f64>) -> Pose {
-    let q = p.rotation.quaternion();
-    Pose {
-        position: Point {
-            x: p.translation.x,
-            y: p.translation.y,
-            z: p.translation.z,
-        },
-        orientation: Quaternion {
-            x: q.i,
-            y: q.j,
-            z: q.k,
-            w: q.w,
-        },
-    }
+    Pose::from_isometry(p)
 }
 
 fn point_msg(p: &Point3<f64>) -> Point {

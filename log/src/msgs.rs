@@ -314,6 +314,58 @@ pub mod geometry_msgs {
         }
     }
 
+    /// The one conversion between a logged pose and an isometry.
+    impl Pose {
+        /// The message of an isometry (its unit quaternion as `x y z w`).
+        pub fn from_isometry(p: &nalgebra::Isometry3<f64>) -> Pose {
+            let q = p.rotation.quaternion();
+            Pose {
+                position: Point {
+                    x: p.translation.x,
+                    y: p.translation.y,
+                    z: p.translation.z,
+                },
+                orientation: Quaternion {
+                    x: q.i,
+                    y: q.j,
+                    z: q.k,
+                    w: q.w,
+                },
+            }
+        }
+
+        fn quaternion(&self) -> nalgebra::Quaternion<f64> {
+            let o = &self.orientation;
+            nalgebra::Quaternion::new(o.w, o.x, o.y, o.z)
+        }
+
+        fn translation(&self) -> nalgebra::Translation3<f64> {
+            nalgebra::Translation3::new(self.position.x, self.position.y, self.position.z)
+        }
+
+        /// The pose as an isometry, its quaternion normalised (another recorder's, or one
+        /// rounded on the way); a zero quaternion is the identity rotation.
+        pub fn to_isometry(&self) -> nalgebra::Isometry3<f64> {
+            let q = self.quaternion();
+            let rotation = if q.norm() > 1e-9 {
+                nalgebra::UnitQuaternion::from_quaternion(q)
+            } else {
+                nalgebra::UnitQuaternion::identity()
+            };
+            nalgebra::Isometry3::from_parts(self.translation(), rotation)
+        }
+
+        /// The pose as the recorder held it: its quaternion taken as written (graspcue's
+        /// own logs store a unit quaternion exactly), so values recomputed from it are
+        /// bit-identical to the recorder's.
+        pub fn to_isometry_exact(&self) -> nalgebra::Isometry3<f64> {
+            nalgebra::Isometry3::from_parts(
+                self.translation(),
+                nalgebra::UnitQuaternion::new_unchecked(self.quaternion()),
+            )
+        }
+    }
+
     ros_message! {
         /// `geometry_msgs/msg/Transform`.
         #[derive(Default, Copy)]
@@ -833,6 +885,26 @@ pub mod graspcue_msgs {
     }
 
     impl GraspCandidate {
+        /// The one conversion of a class to its code on the wire.
+        pub fn class_code(class: graspcue_model::evaluate::GraspClass) -> u8 {
+            use graspcue_model::evaluate::GraspClass;
+            match class {
+                GraspClass::Desired => Self::CLASS_DESIRED,
+                GraspClass::Undesired => Self::CLASS_UNDESIRED,
+                GraspClass::Unknown => Self::CLASS_UNKNOWN,
+            }
+        }
+
+        /// This candidate's class (an unknown code is not classified).
+        pub fn class(&self) -> graspcue_model::evaluate::GraspClass {
+            use graspcue_model::evaluate::GraspClass;
+            match self.grasp_class {
+                Self::CLASS_DESIRED => GraspClass::Desired,
+                Self::CLASS_UNDESIRED => GraspClass::Undesired,
+                _ => GraspClass::Unknown,
+            }
+        }
+
         /// `H` below the median.
         pub const CLASS_DESIRED: u8 = 0;
         /// `H` at or above the median.

@@ -45,7 +45,7 @@ use graspcue_model::panda::{JointVector, Model};
 use graspcue_model::teleop::cue::PlannedGrasp;
 use graspcue_scenario::plan::{plan_grasps, GraspPlan};
 use graspcue_scenario::Scenario;
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::Isometry3;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -162,31 +162,6 @@ impl VerifyReport {
         }
         s
     }
-}
-
-fn iso(p: &Pose) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(p.position.x, p.position.y, p.position.z),
-        UnitQuaternion::from_quaternion(Quaternion::new(
-            p.orientation.w,
-            p.orientation.x,
-            p.orientation.y,
-            p.orientation.z,
-        )),
-    )
-}
-
-/// A logged pose as the recorder held it (its quaternion was unit when written).
-fn iso_exact(p: &Pose) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(p.position.x, p.position.y, p.position.z),
-        UnitQuaternion::new_unchecked(Quaternion::new(
-            p.orientation.w,
-            p.orientation.x,
-            p.orientation.y,
-            p.orientation.z,
-        )),
-    )
 }
 
 fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
@@ -764,12 +739,12 @@ fn check_ranking(
     for (i, c) in m.candidates.iter().enumerate() {
         // The logged base pose against its own object pose (the log is self-consistent).
         if let Some(obj) = scenario.scene.object_index(&c.object) {
-            let world_from_grasp =
-                scenario.scene.objects[obj].world_from_com * iso_exact(&c.pose_object);
-            chk.pose_base
-                .compare(pose_error(&world_from_grasp, &iso(&c.pose_base)), || {
-                    format!("candidate {}", c.index)
-                });
+            let world_from_grasp = scenario.scene.objects[obj].world_from_com
+                * Pose::to_isometry_exact(&c.pose_object);
+            chk.pose_base.compare(
+                pose_error(&world_from_grasp, &Pose::to_isometry(&c.pose_base)),
+                || format!("candidate {}", c.index),
+            );
         }
         let Some(k) = plan.candidates.get(i) else {
             continue;
@@ -797,7 +772,7 @@ fn check_ranking(
             ("pose_object", &c.pose_object, k.object_from_grasp.as_ref()),
         ] {
             let Some(fresh) = fresh else { continue };
-            let err = pose_error(&iso(pose), fresh);
+            let err = pose_error(&pose.to_isometry(), fresh);
             chk.locomo.compare(err, || {
                 format!("candidate {i}: {field} differs by {err:.3e}")
             });
@@ -860,11 +835,8 @@ fn check_ranking(
                 )
             }),
         }
-        let want = match plan.classes.get(i) {
-            Some(GraspClass::Desired) => CandidateMsg::CLASS_DESIRED,
-            Some(GraspClass::Undesired) => CandidateMsg::CLASS_UNDESIRED,
-            _ => CandidateMsg::CLASS_UNKNOWN,
-        };
+        let want =
+            CandidateMsg::class_code(plan.classes.get(i).copied().unwrap_or(GraspClass::Unknown));
         chk.class.compare(same(want == c.grasp_class, true), || {
             format!(
                 "candidate {i}: logged class {} recomputed {want}",
@@ -892,16 +864,12 @@ fn logged_pool(
     m.candidates
         .iter()
         .map(|c| PlannedGrasp {
-            world_from_grasp: iso_exact(&c.pose_base),
-            world_from_pregrasp: iso_exact(&c.pre_grasp),
+            world_from_grasp: Pose::to_isometry_exact(&c.pose_base),
+            world_from_pregrasp: Pose::to_isometry_exact(&c.pre_grasp),
             score: c.score_r,
             opening_m: c.opening_m,
             object: scenario.scene.object_index(&c.object),
-            class: match c.grasp_class {
-                CandidateMsg::CLASS_DESIRED => GraspClass::Desired,
-                CandidateMsg::CLASS_UNDESIRED => GraspClass::Undesired,
-                _ => GraspClass::Unknown,
-            },
+            class: c.class(),
             evaluation: evaluations.get(&(c.index as usize)).cloned(),
         })
         .collect()

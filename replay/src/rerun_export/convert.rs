@@ -13,24 +13,6 @@ pub(super) fn quat(r: &UnitQuaternion<f64>) -> rerun::components::RotationQuat {
     ]))
 }
 
-pub(super) fn pose_iso(p: &Pose) -> Isometry3<f64> {
-    let q = Quaternion::new(
-        p.orientation.w,
-        p.orientation.x,
-        p.orientation.y,
-        p.orientation.z,
-    );
-    let rotation = if q.norm() > 1e-9 {
-        UnitQuaternion::from_quaternion(q)
-    } else {
-        UnitQuaternion::identity()
-    };
-    Isometry3::from_parts(
-        Translation3::new(p.position.x, p.position.y, p.position.z),
-        rotation,
-    )
-}
-
 pub(super) fn transform_iso(t: &TransformStamped) -> Isometry3<f64> {
     let r = &t.transform.rotation;
     let q = Quaternion::new(r.w, r.x, r.y, r.z);

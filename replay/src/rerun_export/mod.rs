@@ -80,7 +80,7 @@ use crate::ReplayError;
 use graspcue_log::mcap_read::{read_file, LogContents};
 use graspcue_log::meshes::PandaMeshes;
 use graspcue_log::msgs::{
-    Cost, Cue, GraspCandidate, GraspRanking, JointState, Marker, MarkerArray, PointCloud2, Pose,
+    Cost, Cue, GraspCandidate, GraspRanking, JointState, Marker, MarkerArray, PointCloud2,
     RosMessage, TFMessage, TransformStamped, TrialEvent, WrenchStamped,
 };
 use graspcue_log::run_meta::{ScenarioMeta, METADATA_SCENARIO};
@@ -1176,7 +1176,7 @@ impl Exporter {
         let (origins, vectors): (Vec<_>, Vec<_>) = ranking
             .candidates
             .iter()
-            .map(|c| approach_arrow(&pose_iso(&c.pose_base), opts.grasp_arrow_m))
+            .map(|c| approach_arrow(&c.pose_base.to_isometry(), opts.grasp_arrow_m))
             .unzip();
         em.row(
             "world/grasps/by_class",
@@ -1221,7 +1221,7 @@ impl Exporter {
                 .with_radii([0.0015]),
         )?;
         if let Some(c) = ranking.candidates.iter().find(|c| c.selected) {
-            let (o, v) = approach_arrow(&pose_iso(&c.pose_base), opts.grasp_arrow_m * 1.4);
+            let (o, v) = approach_arrow(&c.pose_base.to_isometry(), opts.grasp_arrow_m * 1.4);
             em.row(
                 "world/grasps/selected",
                 Some(t),
@@ -1290,7 +1290,7 @@ impl Exporter {
                             r.candidates
                                 .iter()
                                 .find(|c| i64::from(c.index) == i64::from(index))
-                                .map(|c| pose_iso(&c.pose_base))
+                                .map(|c| c.pose_base.to_isometry())
                         });
                         match in_pool {
                             Some(p) => Some(Some(p)),

@@ -47,7 +47,7 @@ impl Shapes {
         frame_from_world: &Isometry3<f64>,
         skipped: &mut BTreeMap<String, usize>,
     ) {
-        let pose = frame_from_world * pose_iso(&m.pose);
+        let pose = frame_from_world * m.pose.to_isometry();
         let s = Vector3::new(m.scale.x, m.scale.y, m.scale.z);
         let color = marker_color(&m.color);
         match m.r#type {
