@@ -271,7 +271,7 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 /// An error and its causes, each said once ([`api::chain_text`]).
-fn error_text(e: &anyhow::Error) -> String {
+pub(crate) fn error_text(e: &anyhow::Error) -> String {
     api::chain_text(e.chain().map(|c| c.to_string()))
 }
 

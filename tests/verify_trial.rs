@@ -1,6 +1,7 @@
 //! `graspcue verify` on trial logs: every tick's cue is recomputed, so a value changed on one
 //! tick fails verify at exactly that tick, for each cue law (HG-2, HG-1, none, guidance); an
-//! offline cost changed on a candidate whose path is unreachable is caught too.
+//! offline cost changed on a candidate whose path is unreachable is caught too. (The grasp
+//! plan's own checks, LoCoMo's pool included, are `replay/tests/verify_plan.rs`.)
 
 mod common;
 use common::*;
@@ -361,86 +362,4 @@ fn verify_of_a_directory_verifies_each_log_in_it_and_fails_on_a_tampered_one() {
     assert_eq!(code, 3, "{out}{err}");
     assert!(err.contains("task2-P2-seed6.mcap"), "{err}");
     assert!(!err.contains("task2-P1-seed2.mcap"), "{err}");
-}
-
-/// Verify runs the grasp plan again (cameras, LoCoMo, evaluations, classes, re-ranking) and
-/// compares every logged candidate with it: a change to one candidate's LoCoMo values, or to
-/// the pool's membership or order, fails `locomo_pool` with the candidate named, even where
-/// the log stays consistent with itself (an `R` changed together with its `R'`).
-#[test]
-fn a_changed_locomo_value_or_pool_fails_verify() {
-    let src = golden("task2-grasps.mcap");
-    let (code, out) = verify(Path::new(&src));
-    assert_eq!(code, 0, "{out}");
-    assert!(out.contains("locomo_pool"), "{out}");
-    let check = |name: &str, change: &dyn Fn(&mut GraspRanking), expect: &str| {
-        let dst = scratch(&format!("locomo-{name}.mcap"));
-        tamper::<GraspRanking>(&src, &dst, "/grasps/ranking", |_, _| true, change);
-        let (code, out) = verify(&dst);
-        assert_eq!(code, 3, "{name}: {out}");
-        let line = out
-            .lines()
-            .find(|l| l.trim_start().starts_with("locomo_pool"))
-            .unwrap_or_else(|| panic!("{name}: no locomo_pool line in {out}"));
-        assert!(line.contains(expect), "{name}: {line}");
-    };
-    check(
-        "r-and-r-prime",
-        &|r| {
-            let c = &mut r.candidates[3];
-            c.score_r *= 1.001;
-            c.score_r_prime *= 1.001;
-        },
-        "candidate 3: logged R ",
-    );
-    check(
-        "contact-moment",
-        &|r| r.candidates[5].contact_moments[1] += 1e-6,
-        "candidate 5: logged contact moment",
-    );
-    check(
-        "contact-point",
-        &|r| r.candidates[2].contacts[0].z += 1e-6,
-        "candidate 2: contact 0 differs",
-    );
-    check(
-        "normal",
-        &|r| r.candidates[2].normals[1].x += 1e-6,
-        "candidate 2: contact 1 differs",
-    );
-    check(
-        "opening",
-        &|r| r.candidates[1].opening_m += 1e-6,
-        "candidate 1: logged opening_m",
-    );
-    check(
-        "pre-grasp",
-        &|r| r.candidates[4].pre_grasp.position.x += 1e-6,
-        "candidate 4: pre_grasp differs",
-    );
-    let n = read_file(&src)
-        .unwrap()
-        .typed(&graspcue_log::topics::GRASP_RANKING)
-        .into_iter()
-        .find_map(|(_, m)| m.ok())
-        .unwrap()
-        .candidates
-        .len();
-    check(
-        "dropped",
-        &|r| {
-            r.candidates.pop();
-        },
-        &format!("{} pool candidates logged, {n} recomputed", n - 1),
-    );
-    check(
-        "swapped",
-        &|r| r.candidates.swap(0, 1),
-        "candidate 0: logged index 1",
-    );
-    check(
-        "raw-count",
-        &|r| r.raw_candidate_count += 1,
-        "raw candidate count logged",
-    );
 }

@@ -222,7 +222,11 @@ fn golden_check(dir: &Path) -> Result<()> {
             }
             Err(e) if is_interrupt(&e) => return Err(e),
             Err(e) => {
-                say(&format!("{}: ERROR: {e:#}\n", golden.display()))?;
+                say(&format!(
+                    "{}: ERROR: {}\n",
+                    golden.display(),
+                    crate::error_text(&e)
+                ))?;
                 errors.push(golden.display().to_string());
             }
         }
@@ -287,7 +291,7 @@ fn golden_update(dir: &Path) -> Result<()> {
                 if is_interrupt(&e) {
                     return Err(e);
                 }
-                say(&format!("{}: ERROR: {e:#}\n", golden.display()))?;
+                say(&format!("{}: ERROR: {}\n", golden.display(), crate::error_text(&e)))?;
                 errors.push(golden.display().to_string());
             }
         }

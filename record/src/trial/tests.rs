@@ -44,8 +44,10 @@ fn input<'a>(
     }
 }
 
+/// A scratch file, one name per test: a rerun overwrites the last run's logs rather than
+/// adding a directory per process.
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("graspcue-record-trial-{}", std::process::id()));
+    let dir = std::env::temp_dir().join("graspcue-record-trial");
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
