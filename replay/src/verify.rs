@@ -46,7 +46,6 @@ use graspcue_model::teleop::cue::PlannedGrasp;
 use graspcue_scenario::plan::{plan_grasps, GraspPlan};
 use graspcue_scenario::Scenario;
 use nalgebra::Isometry3;
-use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -257,14 +256,10 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     // The plan the recorder ran, run again from the logged scenario and seed: the cloud,
     // LoCoMo's pool, every candidate's evaluation, the classes and the re-ranking.
     let fresh = plan_grasps(&scenario, seed);
-    let evaluations: BTreeMap<usize, CandidateEvaluation> = match &fresh {
-        Ok(plan) => plan
-            .evaluations
-            .iter()
-            .enumerate()
-            .filter_map(|(i, e)| e.clone().map(|e| (i, e)))
-            .collect(),
-        Err(_) => BTreeMap::new(),
+    // Each pool candidate's evaluation, by pool index (none when the plan failed).
+    let evaluations: &[Option<CandidateEvaluation>] = match &fresh {
+        Ok(plan) => &plan.evaluations,
+        Err(_) => &[],
     };
     let mut planned: Option<Vec<PlannedGrasp>> = None;
     // The primitive URDF, or the one with mesh visuals a recording asked for (run metadata
@@ -359,7 +354,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                     },
                 );
                 if planned.is_none() {
-                    planned = Some(logged_pool(&scenario, &m, &evaluations));
+                    planned = Some(logged_pool(&scenario, &m, evaluations));
                 }
             }
         }
@@ -476,7 +471,7 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                     }
                     tick.online = Some(c);
                 } else if c.grasp_index >= 0 {
-                    check_offline_cost(&mut offline, &evaluations, m.log_time, &c);
+                    check_offline_cost(&mut offline, evaluations, m.log_time, &c);
                 }
             }
         }
@@ -636,12 +631,12 @@ fn check_tf(
 /// The offline costs on /cost (one per evaluated candidate, before the first tick).
 fn check_offline_cost(
     offline: &mut Check,
-    evaluations: &BTreeMap<usize, graspcue_model::evaluate::CandidateEvaluation>,
+    evaluations: &[Option<CandidateEvaluation>],
     t: u64,
     m: &Cost,
 ) {
     let i = m.grasp_index as usize;
-    let Some(e) = evaluations.get(&i) else {
+    let Some(e) = evaluations.get(i).and_then(Option::as_ref) else {
         offline.compare(f64::INFINITY, || {
             format!(
                 "/cost at {}: candidate {i} is not an evaluated pool candidate",
@@ -859,7 +854,7 @@ fn check_ranking(
 fn logged_pool(
     scenario: &Scenario,
     m: &GraspRanking,
-    evaluations: &BTreeMap<usize, CandidateEvaluation>,
+    evaluations: &[Option<CandidateEvaluation>],
 ) -> Vec<PlannedGrasp> {
     m.candidates
         .iter()
@@ -870,7 +865,10 @@ fn logged_pool(
             opening_m: c.opening_m,
             object: scenario.scene.object_index(&c.object),
             class: c.class(),
-            evaluation: evaluations.get(&(c.index as usize)).cloned(),
+            evaluation: evaluations
+                .get(c.index as usize)
+                .and_then(Option::as_ref)
+                .cloned(),
         })
         .collect()
 }
