@@ -1,14 +1,15 @@
-//! `graspcue verify` on trial logs: every tick's cue is recomputed, so a value changed on one
-//! tick fails verify at exactly that tick, for each cue law (HG-2, HG-1, none, guidance); an
-//! offline cost changed on a candidate whose path is unreachable is caught too. (The grasp
-//! plan's own checks, LoCoMo's pool included, are `replay/tests/verify_plan.rs`.)
+//! `graspcue verify` on trial logs, through the binary: the golden logs verify with their cues
+//! recomputed; P8 and P9 trials recorded fresh verify, and a cue changed on one tick fails at
+//! that tick; the text and JSON reports; a directory of logs. (Each check's behaviour on a
+//! single changed value is `replay/tests/verify_trial.rs`; the grasp plan's, LoCoMo's pool
+//! included, `replay/tests/verify_plan.rs`.)
 
 mod common;
 use common::*;
 use graspcue_log::dump::format_time;
 use graspcue_log::mcap_read::{read_file, write_contents};
 use graspcue_log::mcap_write::WriterOptions;
-use graspcue_log::msgs::{Cost, Cue, GraspRanking, RosMessage};
+use graspcue_log::msgs::{Cue, RosMessage};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -89,146 +90,6 @@ fn every_golden_trial_log_verifies_with_its_cues_recomputed() {
     assert!(
         out.lines()
             .any(|l| l.trim_start().starts_with("cost_online") && !l.contains(" 0 values")),
-        "{out}"
-    );
-}
-
-fn tampered_cue_fails_at_its_tick(file: &str, index: usize) {
-    let dst = scratch(&format!("cue-{file}"));
-    let t = tamper::<Cue>(
-        &golden(file),
-        &dst,
-        "/cue",
-        |k, _| k == index,
-        |c| c.cue_shaped[1] += 1e-3,
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    let want = format!("/cue at {}: cue_shaped[1]", format_time(t));
-    assert!(out.contains(&want), "wanted {want:?} in\n{out}");
-    // Only the changed value fails: every other check of the cue passes.
-    let failing: Vec<&str> = out
-        .lines()
-        .filter(|l| l.contains("FIRST MISMATCH"))
-        .collect();
-    assert_eq!(failing.len(), 1, "{out}");
-}
-
-#[test]
-fn a_cue_changed_on_one_tick_fails_verify_at_that_tick_hg2() {
-    tampered_cue_fails_at_its_tick("task1-p7-seed18.mcap", 2500);
-}
-
-#[test]
-fn a_cue_changed_on_one_tick_fails_verify_at_that_tick_hg1() {
-    tampered_cue_fails_at_its_tick("task2-p2-seed6.mcap", 3001);
-}
-
-#[test]
-fn a_cue_changed_on_one_tick_fails_verify_at_that_tick_no_cue() {
-    tampered_cue_fails_at_its_tick("task2-p1-seed2.mcap", 17);
-}
-
-#[test]
-fn an_informative_torque_or_target_changed_on_one_tick_is_caught() {
-    let dst = scratch("torque.mcap");
-    let t = tamper::<Cue>(
-        &golden("task1-p7-seed18.mcap"),
-        &dst,
-        "/cue",
-        // The first tick after 1234 with a torque to change.
-        |k, c: &Cue| k >= 1234 && c.informative_torques_nm[3].abs() > 0.1,
-        |c| c.informative_torques_nm[3] *= 1.0 + 1e-6,
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains(&format!(
-            "/cue at {}: informative_torques_nm[3]",
-            format_time(t)
-        )),
-        "{out}"
-    );
-    let dst = scratch("target.mcap");
-    let t = tamper::<Cue>(
-        &golden("task1-p7-seed18.mcap"),
-        &dst,
-        "/cue",
-        |k, _| k == 4000,
-        |c| c.target_grasp += 1,
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains(&format!("/cue at {}: target_grasp", format_time(t))),
-        "{out}"
-    );
-}
-
-#[test]
-fn an_online_hg1_cost_changed_is_caught() {
-    let dst = scratch("online-cost.mcap");
-    let t = tamper::<Cost>(
-        &golden("task2-p2-seed6.mcap"),
-        &dst,
-        "/cost",
-        |_, c| c.grasp_index == -1,
-        |c| c.gradient_base[4] += 1e-3,
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains(&format!("/cost at {}: gradient_base[4]", format_time(t))),
-        "{out}"
-    );
-}
-
-/// The gap the issue names: the H of a candidate whose post-grasp path is unreachable, changed
-/// by +1.0, must fail (in the ranking and on its offline /cost).
-#[test]
-fn an_unreachable_candidates_cost_changed_is_caught() {
-    let src = golden("task2-p1-seed2.mcap");
-    let ranking = read_file(&src)
-        .unwrap()
-        .typed(&graspcue_log::topics::GRASP_RANKING)
-        .into_iter()
-        .find_map(|(_, m)| m.ok())
-        .unwrap();
-    let victim = ranking
-        .candidates
-        .iter()
-        .find(|c| !c.reachable && c.cost_h.is_finite())
-        .expect("Task II's pool has an unreachable candidate")
-        .index;
-    let dst = scratch("unreachable-h.mcap");
-    tamper::<GraspRanking>(
-        &src,
-        &dst,
-        "/grasps/ranking",
-        |_, _| true,
-        |r| {
-            let c = r.candidates.iter_mut().find(|c| c.index == victim).unwrap();
-            c.cost_h += 1.0;
-        },
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains(&format!("candidate {victim}: logged H")),
-        "{out}"
-    );
-    let dst = scratch("unreachable-cost.mcap");
-    tamper::<Cost>(
-        &src,
-        &dst,
-        "/cost",
-        |_, c| c.grasp_index == victim as i32,
-        |c| c.cost_h += 1.0,
-    );
-    let (code, out) = verify(&dst);
-    assert_eq!(code, 3, "{out}");
-    assert!(
-        out.contains(&format!("/cost candidate {victim}: cost_h")),
         "{out}"
     );
 }

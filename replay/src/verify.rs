@@ -23,7 +23,11 @@
 //!   (1)–(4) offline), reachability and ground-truth collision, as the plan evaluated them;
 //! - `class`: the median-H classes of seed 000 §II.C (unreachable paths count as infinite
 //!   cost);
-//! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag.
+//! - `score_r_prime`: seed 001 eq. (13) from the start TCP pose, and the selected flag;
+//! - `cost_grasp` (a trial log): the grasp as made, logged on `/cost` when the fingers closed
+//!   (`H` and both gradients), against
+//!   [`Scenario::evaluate_grasp_made`](graspcue_scenario::Scenario::evaluate_grasp_made) of the
+//!   slave state logged at that time.
 //!
 //! The log is streamed ([`LogReader`]): the header topics (URDF, cloud, ranking; the first
 //! chunks) are read first, then every message once, in log-time order, a log time at a time
@@ -41,7 +45,7 @@ use graspcue_log::run_meta::LogMeta;
 use graspcue_log::topics;
 use graspcue_log::trial_log::{MASTER_FRAME_PREFIX, OBJECT_FRAME_PREFIX, TARGET_FRAME};
 use graspcue_model::evaluate::{CandidateEvaluation, GraspClass};
-use graspcue_model::panda::{JointVector, Model};
+use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::teleop::cue::PlannedGrasp;
 use graspcue_scenario::plan::{plan_grasps, GraspPlan};
 use graspcue_scenario::Scenario;
@@ -404,8 +408,13 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     let cost_topic = cost_t.name();
     let mut ctx = TickContext {
         model: &model,
+        data: Data::new(&model),
+        scenario: &scenario,
         start: &start,
         no_slave_states,
+        trial_log: command == Some("record"),
+        grasp_cost: Check::new("cost_grasp", 1e-9),
+        notes: Vec::new(),
     };
     {
         let mut stream = reader.messages();
@@ -466,9 +475,6 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
                     continue;
                 };
                 if c.grasp_index == -1 {
-                    if let Some(Ok(k)) = cues.as_mut() {
-                        k.saw_online_cost();
-                    }
                     tick.online = Some(c);
                 } else if c.grasp_index >= 0 {
                     check_offline_cost(&mut offline, evaluations, m.log_time, &c);
@@ -499,6 +505,12 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
     if offline.count > 0 {
         checks.push(offline);
     }
+    let TickContext {
+        grasp_cost, notes, ..
+    } = ctx;
+    if grasp_cost.count > 0 {
+        checks.push(grasp_cost);
+    }
     if let Some(c) = cues {
         checks.extend(c?.finish());
     }
@@ -506,14 +518,20 @@ pub fn verify_grasp_log(path: &Path) -> Result<VerifyReport, ReplayError> {
         path: path.to_path_buf(),
         damage,
         checks,
-        notes: Vec::new(),
+        notes,
     })
 }
 
 struct TickContext<'a> {
     model: &'a Model,
+    data: Data,
+    scenario: &'a Scenario,
     start: &'a graspcue_log::msgs::TFMessage,
     no_slave_states: bool,
+    /// A recorder's trial log (`graspcue record`): its grasp is logged on `/cost`.
+    trial_log: bool,
+    grasp_cost: Check,
+    notes: Vec<String>,
 }
 
 impl TickContext<'_> {
@@ -564,7 +582,17 @@ impl TickContext<'_> {
                 check_tf(tf, m, time, slave_expect.as_ref(), master_expect.as_ref());
             }
         }
+        // An online `/cost` beside the tick's cues is HG-1's update; one at a time without a
+        // cue is the grasp as made, logged when the fingers closed.
+        if let Some(c) = &tick.online {
+            if tick.cues.is_empty() && self.trial_log {
+                self.check_grasp_cost(time, c, tick.slave.as_ref());
+            }
+        }
         if let Some(Ok(k)) = cues {
+            if tick.online.is_some() && !tick.cues.is_empty() {
+                k.saw_online_cost();
+            }
             // The state logged at the cue's own time.
             let state = tick_state(&tick, k.uses_master());
             for c in &tick.cues {
@@ -574,6 +602,77 @@ impl TickContext<'_> {
         if let Some(m) = tick.master {
             *master_last = Some(m);
         }
+    }
+}
+
+impl TickContext<'_> {
+    /// The grasp's `/cost` at time `t` against [`Scenario::evaluate_grasp_made`] of the slave
+    /// state logged at the same time (the configuration and opening the fingers closed at).
+    fn check_grasp_cost(&mut self, t: u64, m: &Cost, slave: Option<&JointState>) {
+        let at = graspcue_log::dump::format_time(t);
+        let Some(js) = slave.filter(|js| js.position.len() >= 9) else {
+            self.notes.push(format!(
+                "the grasp's /cost at {at} is not checked: no slave joint state (arm and \
+                 fingers) is logged at that time (the trial ended there)"
+            ));
+            return;
+        };
+        let q = JointVector::from_column_slice(&js.position[..7]);
+        let opening_m = js.position[7] + js.position[8];
+        let fresh = self
+            .scenario
+            .evaluate_grasp_made(self.model, &mut self.data, &q, opening_m);
+        let e = match fresh {
+            Some(Ok((_, e))) => e,
+            Some(Err(err)) => {
+                self.grasp_cost.compare(f64::INFINITY, || {
+                    format!("/cost at {at}: the grasp could not be evaluated: {err}")
+                });
+                return;
+            }
+            None => {
+                self.grasp_cost.compare(f64::INFINITY, || {
+                    format!("/cost at {at}: a grasp's cost in a scenario without a [task]")
+                });
+                return;
+            }
+        };
+        let chk = &mut self.grasp_cost;
+        chk.compare(relative(m.cost_h, e.cost.total), || {
+            format!(
+                "/cost at {at}: the grasp's cost_h logged {} recomputed {}",
+                m.cost_h, e.cost.total
+            )
+        });
+        for k in 0..6 {
+            chk.compare(
+                relative(m.gradient_object[k], e.cost.gradient_object[k]),
+                || {
+                    format!(
+                        "/cost at {at}: the grasp's gradient_object[{k}] logged {} recomputed {}",
+                        m.gradient_object[k], e.cost.gradient_object[k]
+                    )
+                },
+            );
+            chk.compare(
+                relative(m.gradient_base[k], e.cost.gradient_base[k]),
+                || {
+                    format!(
+                        "/cost at {at}: the grasp's gradient_base[{k}] logged {} recomputed {}",
+                        m.gradient_base[k], e.cost.gradient_base[k]
+                    )
+                },
+            );
+        }
+    }
+}
+
+/// `|a - b| / max(|b|, 1)`, 0 when equal (infinities included).
+fn relative(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / b.abs().max(1.0)
     }
 }
 
@@ -645,13 +744,7 @@ fn check_offline_cost(
         });
         return;
     };
-    let r = |a: f64, b: f64| {
-        if a == b {
-            0.0
-        } else {
-            (a - b).abs() / b.abs().max(1.0)
-        }
-    };
+    let r = relative;
     offline.compare(r(m.cost_h, e.cost_h), || {
         format!(
             "/cost candidate {i}: cost_h logged {} recomputed {}",

@@ -92,9 +92,11 @@ use crate::trial_config::{
 };
 use graspcue_model::camera::{look_at, DepthCamera, Intrinsics};
 use graspcue_model::cost::CostParams;
-use graspcue_model::evaluate::{evaluate_grasp_best_start, GraspEvaluation, TaskMotion};
+use graspcue_model::evaluate::{
+    evaluate_grasp, evaluate_grasp_best_start, GraspEvaluation, TaskMotion,
+};
 use graspcue_model::locomo::{ContactMoment, DistanceKind, LocomoParams};
-use graspcue_model::panda::{Data, JointVector, Model};
+use graspcue_model::panda::{fk, Data, FrameId, JointVector, Model};
 use graspcue_model::scene::trajectory::{Trajectory, Waypoint};
 use graspcue_model::scene::{Object, Obstacle, Part, Polytope, Scene, SceneError, Table};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -983,6 +985,43 @@ impl Scenario {
             &self.q_start,
             &graspcue_model::evaluate::StartOptions::default(),
         ))
+    }
+
+    /// The grasp as the slave made it: its TCP at `q_slave` relative to the carried object at
+    /// rest (`^c x_g`), and that grasp's post-grasp path (seed 000 §II), cost and ground truth
+    /// from `q_slave` itself (the arm is where it is: one start, warm from `q_slave`). The
+    /// recorder logs it on `/cost` when the fingers close; verify recomputes it from the
+    /// logged slave state. `None` without a `[task]`.
+    pub fn evaluate_grasp_made(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q_slave: &JointVector,
+        opening_m: f64,
+    ) -> Option<Result<(Isometry3<f64>, GraspEvaluation), SceneError>> {
+        let task = self.task.as_ref()?;
+        fk(model, data, q_slave);
+        let world_from_hand = data.world_from(FrameId::Tcp).to_isometry();
+        let com_from_grasp =
+            self.scene.objects[task.object].world_from_com.inverse() * world_from_hand;
+        let motion = TaskMotion {
+            object: task.object,
+            trajectory: &task.trajectory,
+            dt_secs: task.dt_secs,
+        };
+        Some(
+            evaluate_grasp(
+                model,
+                data,
+                &self.scene,
+                &motion,
+                &com_from_grasp,
+                opening_m,
+                &self.cost,
+                q_slave,
+            )
+            .map(|e| (com_from_grasp, e)),
+        )
     }
 
     /// HG-1's task (seed 000 eqs. (1)–(4) online): the carried object's index and pose, the

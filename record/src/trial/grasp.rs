@@ -11,8 +11,6 @@ use super::{GraspChoice, Outcome};
 use crate::RecordError;
 use graspcue_log::msgs::TrialEvent;
 use graspcue_model::contact::ContactChecker;
-use graspcue_model::evaluate::{evaluate_grasp, TaskMotion};
-use graspcue_model::panda::{fk, FrameId};
 use graspcue_model::teleop::cue::{CueLaw, Policy};
 
 impl Trial<'_> {
@@ -58,23 +56,9 @@ impl Trial<'_> {
         let task = self.task;
         let t_next = now.t + self.dt;
         let stamp_next = tick_nanos(now.k + 1, self.dt_nanos);
-        fk(&self.model, &mut self.data, &self.slave.q);
-        let world_from_hand = self.data.world_from(FrameId::Tcp).to_isometry();
-        let com_from_grasp = self.world_from_object_rest.inverse() * world_from_hand;
-        let eval = evaluate_grasp(
-            &self.model,
-            &mut self.data,
-            &scenario.scene,
-            &TaskMotion {
-                object: task.object,
-                trajectory: &task.trajectory,
-                dt_secs: task.dt_secs,
-            },
-            &com_from_grasp,
-            self.opening,
-            &scenario.cost,
-            &self.slave.q,
-        )?;
+        let (com_from_grasp, eval) = scenario
+            .evaluate_grasp_made(&self.model, &mut self.data, &self.slave.q, self.opening)
+            .ok_or_else(|| RecordError::NoTask(scenario.path.clone()))??;
         self.entries.push(Entry::Cost {
             stamp_nanos: stamp_next,
             index: None,

@@ -99,8 +99,6 @@ pub struct Trial<'a> {
     pub(super) tf_every: u64,
     pub(super) series_every: u64,
     object_name: String,
-    /// The carried object where the scene puts it (it stays there until the fingers close).
-    pub(super) world_from_object_rest: Isometry3<f64>,
     /// The carried object now (it follows the hand in the post-grasp motion).
     pub(super) world_from_object: Isometry3<f64>,
     pub(super) model: Model,
@@ -228,7 +226,6 @@ impl<'a> Trial<'a> {
             tf_every,
             series_every,
             object_name,
-            world_from_object_rest,
             world_from_object: world_from_object_rest,
             model,
             data,
