@@ -49,7 +49,7 @@ use graspcue_model::panda::{Data, JointVector, Model};
 use graspcue_model::teleop::cue::PlannedGrasp;
 use graspcue_scenario::plan::{plan_grasps, GraspPlan};
 use graspcue_scenario::Scenario;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector6};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -637,33 +637,12 @@ impl TickContext<'_> {
                 return;
             }
         };
-        let chk = &mut self.grasp_cost;
-        chk.compare(relative(m.cost_h, e.cost.total), || {
-            format!(
-                "/cost at {at}: the grasp's cost_h logged {} recomputed {}",
-                m.cost_h, e.cost.total
-            )
-        });
-        for k in 0..6 {
-            chk.compare(
-                relative(m.gradient_object[k], e.cost.gradient_object[k]),
-                || {
-                    format!(
-                        "/cost at {at}: the grasp's gradient_object[{k}] logged {} recomputed {}",
-                        m.gradient_object[k], e.cost.gradient_object[k]
-                    )
-                },
-            );
-            chk.compare(
-                relative(m.gradient_base[k], e.cost.gradient_base[k]),
-                || {
-                    format!(
-                        "/cost at {at}: the grasp's gradient_base[{k}] logged {} recomputed {}",
-                        m.gradient_base[k], e.cost.gradient_base[k]
-                    )
-                },
-            );
-        }
+        compare_cost(
+            &mut self.grasp_cost,
+            m,
+            (e.cost.total, &e.cost.gradient_object, &e.cost.gradient_base),
+            &format!("/cost at {at}: the grasp's "),
+        );
     }
 }
 
@@ -744,24 +723,37 @@ fn check_offline_cost(
         });
         return;
     };
-    let r = relative;
-    offline.compare(r(m.cost_h, e.cost_h), || {
-        format!(
-            "/cost candidate {i}: cost_h logged {} recomputed {}",
-            m.cost_h, e.cost_h
-        )
+    compare_cost(
+        offline,
+        m,
+        (e.cost_h, &e.gradient_object, &e.gradient_base),
+        &format!("/cost candidate {i}: "),
+    );
+}
+
+/// A logged `/cost` (`H` and both gradients) against a recomputed one, each value relative
+/// with a floor of 1; `what` starts each mismatch's text.
+fn compare_cost(
+    check: &mut Check,
+    m: &Cost,
+    (cost_h, gradient_object, gradient_base): (f64, &Vector6<f64>, &Vector6<f64>),
+    what: &str,
+) {
+    check.compare(relative(m.cost_h, cost_h), || {
+        format!("{what}cost_h logged {} recomputed {cost_h}", m.cost_h)
     });
     for k in 0..6 {
-        offline.compare(r(m.gradient_object[k], e.gradient_object[k]), || {
+        let (o, b) = (gradient_object[k], gradient_base[k]);
+        check.compare(relative(m.gradient_object[k], o), || {
             format!(
-                "/cost candidate {i}: gradient_object[{k}] logged {} recomputed {}",
-                m.gradient_object[k], e.gradient_object[k]
+                "{what}gradient_object[{k}] logged {} recomputed {o}",
+                m.gradient_object[k]
             )
         });
-        offline.compare(r(m.gradient_base[k], e.gradient_base[k]), || {
+        check.compare(relative(m.gradient_base[k], b), || {
             format!(
-                "/cost candidate {i}: gradient_base[{k}] logged {} recomputed {}",
-                m.gradient_base[k], e.gradient_base[k]
+                "{what}gradient_base[{k}] logged {} recomputed {b}",
+                m.gradient_base[k]
             )
         });
     }

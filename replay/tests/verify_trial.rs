@@ -129,73 +129,47 @@ fn at(t: u64, field: &str) -> String {
     format!("/cue at {}: {field}", format_time(t))
 }
 
+/// The checks of every log with a grasp plan, in report order.
+const PLAN_CHECKS: [&str; 11] = [
+    "decode",
+    "robot_description",
+    "robot_tf",
+    "camera_cloud",
+    "locomo_pool",
+    "pose_base",
+    "cost_h",
+    "reachable",
+    "collides",
+    "class",
+    "score_r_prime",
+];
+
+/// A trial log's checks after the plan's: its costs, then the cues of every law.
+const TRIAL_CHECKS: [&str; 7] = [
+    "cost_offline",
+    "cost_grasp",
+    "cue_raw",
+    "cue_shaped",
+    "informative_torques",
+    "cue_scalars",
+    "cue_zone_target",
+];
+
 #[test]
 fn every_golden_log_verifies_with_every_check_comparing_values() {
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        PLAN_CHECKS.iter().chain(extra).copied().collect()
+    };
+    let trial = |law: &'static str| {
+        let mut v = with(&TRIAL_CHECKS);
+        v.push(law);
+        v
+    };
     for (file, expected) in [
-        (
-            HG2,
-            &[
-                "decode",
-                "robot_description",
-                "robot_tf",
-                "camera_cloud",
-                "locomo_pool",
-                "pose_base",
-                "cost_h",
-                "reachable",
-                "collides",
-                "class",
-                "score_r_prime",
-                "cost_offline",
-                "cost_grasp",
-                "cue_raw",
-                "cue_shaped",
-                "informative_torques",
-                "cue_scalars",
-                "cue_zone_target",
-                "cue_q_desired",
-            ][..],
-        ),
-        (
-            HG1,
-            &[
-                "decode",
-                "robot_description",
-                "robot_tf",
-                "camera_cloud",
-                "locomo_pool",
-                "pose_base",
-                "cost_h",
-                "reachable",
-                "collides",
-                "class",
-                "score_r_prime",
-                "cost_offline",
-                "cost_grasp",
-                "cue_raw",
-                "cue_shaped",
-                "informative_torques",
-                "cue_scalars",
-                "cue_zone_target",
-                "cost_online",
-            ][..],
-        ),
-        (
-            GRASPS,
-            &[
-                "decode",
-                "robot_description",
-                "robot_tf",
-                "camera_cloud",
-                "locomo_pool",
-                "pose_base",
-                "cost_h",
-                "reachable",
-                "collides",
-                "class",
-                "score_r_prime",
-            ][..],
-        ),
+        (HG2, trial("cue_q_desired")),
+        (HG1, trial("cost_online")),
+        (NONE, with(&TRIAL_CHECKS)),
+        (GRASPS, with(&[])),
     ] {
         let report = verify_grasp_log(&golden(file)).unwrap();
         assert!(report.passed(), "{file}:\n{}", report.to_text());
