@@ -16,6 +16,7 @@
 //! `cost_online` (each update's `H` and gradients on `/cost`, `grasp_index = -1`, and no update
 //! logged where the law made none).
 
+use crate::verify::relative as rel;
 use crate::verify::Check;
 use crate::ReplayError;
 use graspcue_log::msgs::{Cost, Cue, JointState};
@@ -27,15 +28,6 @@ use graspcue_model::teleop::cue::{
 use graspcue_model::teleop::MasterKind;
 use graspcue_scenario::Scenario;
 use std::str::FromStr;
-
-/// Relative error with a floor of 1 (so values near zero compare absolutely); equal infinities
-/// compare equal.
-fn rel(logged: f64, recomputed: f64) -> f64 {
-    if logged == recomputed {
-        return 0.0;
-    }
-    (logged - recomputed).abs() / recomputed.abs().max(1.0)
-}
 
 fn secs(t: u64) -> String {
     graspcue_log::dump::format_time(t)
@@ -56,7 +48,6 @@ pub(crate) struct CueChecker<'m> {
     discrete: Check,
     q_desired: Check,
     cost: Check,
-    any_online: bool,
     data: Data,
     cue_data: Data,
     memory: CueMemory,
@@ -98,7 +89,6 @@ impl<'m> CueChecker<'m> {
             discrete: Check::new("cue_zone_target", 0.0),
             q_desired: Check::new("cue_q_desired", tol),
             cost: Check::new("cost_online", tol),
-            any_online: false,
             data: Data::new(model),
             cue_data: Data::new(model),
             memory: CueMemory::default(),
@@ -110,11 +100,6 @@ impl<'m> CueChecker<'m> {
         self.panda_master
     }
 
-    /// An online `/cost` (HG-1 update, `grasp_index = -1`) was logged somewhere.
-    pub(crate) fn saw_online_cost(&mut self) {
-        self.any_online = true;
-    }
-
     /// One `/cue` at log time `t`, with the input arm's joint state and HG-1's online `/cost`
     /// logged at the same time (the last of each).
     pub(crate) fn cue(
@@ -124,8 +109,8 @@ impl<'m> CueChecker<'m> {
         state: Option<&JointState>,
         online: Option<&Cost>,
     ) {
-        let Some(js) = state.filter(|js| js.position.len() >= 7 && js.velocity.len() >= 7) else {
-            let arm = self.arm;
+        let arm = self.arm;
+        let Some(js) = state else {
             self.discrete.compare(f64::INFINITY, || {
                 format!(
                     "/cue at {}: no {arm} at the same log time to recompute it from",
@@ -134,6 +119,18 @@ impl<'m> CueChecker<'m> {
             });
             return;
         };
+        if js.position.len() < 7 || js.velocity.len() < 7 {
+            self.discrete.compare(f64::INFINITY, || {
+                format!(
+                    "/cue at {}: the {arm} at the same log time has {} positions and {} \
+                     velocities, the cue needs 7 of each",
+                    secs(t),
+                    js.position.len(),
+                    js.velocity.len()
+                )
+            });
+            return;
+        }
         let model = self.model;
         let q = JointVector::from_column_slice(&js.position[..7]);
         let qd = JointVector::from_column_slice(&js.velocity[..7]);
@@ -292,7 +289,8 @@ impl<'m> CueChecker<'m> {
         if self.q_desired.count > 0 {
             out.push(self.q_desired);
         }
-        if self.cost.count > 0 || self.any_online {
+        // HG-1's updates, and any online /cost logged where the law made none.
+        if self.cost.count > 0 {
             out.push(self.cost);
         }
         out

@@ -590,9 +590,6 @@ impl TickContext<'_> {
             }
         }
         if let Some(Ok(k)) = cues {
-            if tick.online.is_some() && !tick.cues.is_empty() {
-                k.saw_online_cost();
-            }
             // The state logged at the cue's own time.
             let state = tick_state(&tick, k.uses_master());
             for c in &tick.cues {
@@ -646,8 +643,10 @@ impl TickContext<'_> {
     }
 }
 
-/// `|a - b| / max(|b|, 1)`, 0 when equal (infinities included).
-fn relative(a: f64, b: f64) -> f64 {
+/// The relative error of a logged value `a` against the recomputed `b`, `|a - b| / max(|b|, 1)`
+/// (a floor of 1, so values near zero compare absolutely); 0 when equal (equal infinities
+/// included). Every cost and cue check measures with it.
+pub(crate) fn relative(a: f64, b: f64) -> f64 {
     if a == b {
         0.0
     } else {

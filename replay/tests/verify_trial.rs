@@ -429,6 +429,75 @@ fn a_cue_without_the_state_it_was_computed_from_is_reported() {
     );
 }
 
+#[test]
+fn a_state_without_velocities_is_reported_not_used() {
+    check(
+        "no-velocity",
+        HG2,
+        &|c| {
+            let t = tamper::<JointState>(
+                c,
+                "/master/joint_states",
+                |k, _| k == 900,
+                |m| m.velocity.clear(),
+            );
+            at(
+                t,
+                "the /master/joint_states at the same log time has 7 positions and 0 velocities",
+            )
+        },
+        &["cue_zone_target"],
+        "",
+    );
+}
+
+/// Costs and cues are compared relatively, with a floor of 1: HG-1's largest online gradient
+/// value changed by 1e-10 of itself (more than the 1e-9 tolerance in absolute terms) passes;
+/// changed by 1e-8 of itself it fails.
+#[test]
+fn costs_compare_relative_to_the_recomputed_value() {
+    let largest = |c: &Cost| {
+        (0..6)
+            .max_by(|&a, &b| {
+                c.gradient_object[a]
+                    .abs()
+                    .total_cmp(&c.gradient_object[b].abs())
+            })
+            .unwrap()
+    };
+    let scaled = |name: &str, factor: f64| {
+        let mut contents = read_file(golden(HG1)).unwrap();
+        let mut changed = (0, 0.0);
+        tamper::<Cost>(
+            &mut contents,
+            "/cost",
+            |_, c| c.grasp_index == -1,
+            |c| {
+                let k = largest(c);
+                changed = (k, c.gradient_object[k]);
+                c.gradient_object[k] *= factor;
+            },
+        );
+        let dst = scratch(&format!("{name}.mcap"));
+        write_contents(&contents, &dst, &WriterOptions::default()).unwrap();
+        (changed, verify_grasp_log(&dst).unwrap())
+    };
+    let ((k, value), report) = scaled("relative-within", 1.0 + 1e-10);
+    assert!(
+        value.abs() * 1e-10 > 1e-9,
+        "gradient_object[{k}] = {value} is too small to tell relative from absolute"
+    );
+    assert!(report.passed(), "{}", report.to_text());
+    let (_, report) = scaled("relative-beyond", 1.0 + 1e-8);
+    let failed: Vec<&str> = report
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(failed, ["cost_online"], "{}", report.to_text());
+}
+
 /// The `/cost` the recorder logs when the fingers close (the grasp as made, `grasp_index` -1
 /// at a time without a cue) is recomputed from the slave state logged at that time.
 #[test]
