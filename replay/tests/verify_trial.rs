@@ -498,6 +498,70 @@ fn costs_compare_relative_to_the_recomputed_value() {
     assert_eq!(failed, ["cost_online"], "{}", report.to_text());
 }
 
+/// A message that does not decode fails `decode` with the number of such messages as its
+/// measure, and nothing else (here, two `/cue/wrench` messages, which no other check reads).
+#[test]
+fn messages_that_do_not_decode_are_counted() {
+    let mut contents = read_file(golden(HG2)).unwrap();
+    let wrench = contents
+        .channels
+        .values()
+        .find(|c| c.topic == "/cue/wrench")
+        .unwrap()
+        .id;
+    let mut bad = contents
+        .messages
+        .iter_mut()
+        .filter(|m| m.channel_id == wrench);
+    for m in bad.by_ref().take(2) {
+        m.data.truncate(6);
+    }
+    let dst = scratch("undecodable.mcap");
+    write_contents(&contents, &dst, &WriterOptions::default()).unwrap();
+    let report = verify_grasp_log(&dst).unwrap();
+    let failed: Vec<&Check> = report.checks.iter().filter(|c| !c.passed()).collect();
+    assert_eq!(failed.len(), 1, "{}", report.to_text());
+    assert_eq!(failed[0].name, "decode");
+    assert_eq!(failed[0].max_error, 2.0, "{:?}", failed[0]);
+}
+
+/// The JSON report holds what the text does: the path, the verdict, and every check with its
+/// count, error, tolerance and first mismatch.
+#[test]
+fn the_json_report_carries_every_check() {
+    let mut contents = read_file(golden(HG1)).unwrap();
+    let t = tamper::<Cue>(
+        &mut contents,
+        "/cue",
+        |k, _| k == 3001,
+        |c| c.cue_shaped[1] += 1e-3,
+    );
+    let dst = scratch("json.mcap");
+    write_contents(&contents, &dst, &WriterOptions::default()).unwrap();
+    let report = verify_grasp_log(&dst).unwrap();
+    let json = report.to_json();
+    assert_eq!(json["passed"], false);
+    assert_eq!(json["path"], dst.display().to_string());
+    assert!(json["damage"].is_null());
+    let checks = json["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), report.checks.len());
+    for (j, c) in checks.iter().zip(&report.checks) {
+        assert_eq!(j["name"], c.name);
+        assert_eq!(j["count"].as_u64().unwrap() as usize, c.count);
+        assert_eq!(j["tolerance"].as_f64().unwrap(), c.tolerance);
+        assert_eq!(j["passed"], c.passed());
+        assert_eq!(j["first_mismatch"].as_str(), c.first_mismatch.as_deref());
+        if c.max_error.is_finite() {
+            assert_eq!(j["max_error"].as_f64().unwrap(), c.max_error);
+        }
+    }
+    let shaped = checks.iter().find(|c| c["name"] == "cue_shaped").unwrap();
+    assert!(shaped["first_mismatch"]
+        .as_str()
+        .unwrap()
+        .starts_with(&at(t, "cue_shaped[1]")));
+}
+
 /// The `/cost` the recorder logs when the fingers close (the grasp as made, `grasp_index` -1
 /// at a time without a cue) is recomputed from the slave state logged at that time.
 #[test]
@@ -750,6 +814,41 @@ fn a_frame_cloud_or_urdf_changed_is_caught() {
         &["robot_tf"],
         "",
     );
+    // Each of a frame's seven numbers, alone.
+    type Component = fn(&mut graspcue_log::msgs::Transform) -> &mut f64;
+    let components: [(&str, Component); 7] = [
+        ("tx", |t| &mut t.translation.x),
+        ("ty", |t| &mut t.translation.y),
+        ("tz", |t| &mut t.translation.z),
+        ("qx", |t| &mut t.rotation.x),
+        ("qy", |t| &mut t.rotation.y),
+        ("qz", |t| &mut t.rotation.z),
+        ("qw", |t| &mut t.rotation.w),
+    ];
+    for (name, component) in components {
+        check(
+            &format!("tf-{name}"),
+            NONE,
+            &|c| {
+                let t = tamper::<TFMessage>(
+                    c,
+                    "/tf",
+                    |k, _| k == 100,
+                    |m| {
+                        let f = m
+                            .transforms
+                            .iter_mut()
+                            .find(|t| t.child_frame_id == "panda_link7")
+                            .unwrap();
+                        *component(&mut f.transform) += 1e-9;
+                    },
+                );
+                format!("/tf at {}: frame panda_link7", format_time(t))
+            },
+            &["robot_tf"],
+            "",
+        );
+    }
     check(
         "tf-master",
         HG2,

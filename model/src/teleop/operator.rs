@@ -198,9 +198,20 @@ pub struct Percept {
     pub hand_twist: Vector6,
     /// The rendered cue force felt at the hand, base-frame axes, N.
     pub cue_force_n: Vector3<f64>,
+    /// The rendered cue torque felt at the hand, base-frame axes, N·m.
+    pub cue_torque_nm: Vector3<f64>,
     /// Pool index of the grasp the cue's force field leads to (its equilibrium: HG-2's and
     /// P8/P9's target); `None` for a cue without one (HG-1's gradient) or no cue.
     pub cue_target: Option<usize>,
+}
+
+/// The cue as the operator perceives it at one tick: the force when it reaches
+/// `force_detection_n`, the torque when its force equivalent at the hand's rotation radius
+/// (`|τ| / rotation_radius_m`) does.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Felt {
+    force_n: Option<Vector3<f64>>,
+    torque_nm: Option<Vector3<f64>>,
 }
 
 /// A candidate the operator may aim at.
@@ -308,6 +319,11 @@ pub struct Operator {
     filled: usize,
     push_secs: f64,
     refractory_until_secs: f64,
+    /// The orientation of the target (or its finger-swapped twin) adopted from a cue's torque;
+    /// `None`: the one nearer the hand.
+    adopted_rotation: Option<UnitQuaternion<f64>>,
+    /// How long a cue leading to the target has turned the hand toward the other twin, s.
+    twin_push_secs: f64,
     retargets: u32,
     noise: Vector6,
 }
@@ -395,6 +411,8 @@ impl Operator {
             filled: 0,
             push_secs: 0.0,
             refractory_until_secs: 0.0,
+            adopted_rotation: None,
+            twin_push_secs: 0.0,
             retargets: 0,
             noise: Vector6::zeros(),
         }
@@ -449,7 +467,9 @@ impl Operator {
         self.best_distance_m = f64::INFINITY;
         self.progress_secs = t;
         self.check_until_secs = None;
-        self.plan(t, seen, None, rng);
+        self.adopted_rotation = None;
+        self.twin_push_secs = 0.0;
+        self.plan(t, seen, &Felt::default(), rng);
     }
 
     fn remember(&mut self, p: Percept) -> Percept {
@@ -469,9 +489,14 @@ impl Operator {
         }
     }
 
+    /// Where the hand aims in `stage`: the target's pose (backed off along its approach axis
+    /// for the pre-grasp), in the orientation of the target or of its finger-swapped twin (the
+    /// same grasp for a parallel gripper) adopted from the cue, else the nearer one.
     fn aim(&self, stage: Stage, hand: &Isometry3<f64>) -> Isometry3<f64> {
         let t = &self.targets[self.current].world_from_grasp;
-        let rotation = nearest_twin_rotation(&t.rotation, &hand.rotation);
+        let rotation = self
+            .adopted_rotation
+            .unwrap_or_else(|| nearest_twin_rotation(&t.rotation, &hand.rotation));
         let mut position = t.translation.vector;
         if stage == Stage::PreGrasp {
             position -= (t.rotation * Vector3::z()) * self.params.pre_grasp_offset_m;
@@ -481,12 +506,14 @@ impl Operator {
 
     /// Plan a submovement starting at the current reference, correcting by what the operator
     /// sees: `goal = ref + g (aim - hand)` (`g` = `correction_gain`) plus end-point noise, and,
-    /// with a cue force `force` felt, yielding to it by `compliance · F / K_hand`.
+    /// with a cue felt, yielding to it: by `compliance · F / K_hand` to its force and by
+    /// `compliance · τ / K_hand,rot` to its torque (the same compliance about both, as the
+    /// operator's grip sets the guidance's authority over the whole hand: Abbink et al. 2012).
     fn plan<R: Rng + ?Sized>(
         &mut self,
         time_secs: f64,
         seen: &Isometry3<f64>,
-        force: Option<&Vector3<f64>>,
+        felt: &Felt,
         rng: &mut R,
     ) {
         let aim = self.aim(self.stage, seen);
@@ -512,14 +539,18 @@ impl Operator {
             - seen.translation.vector)
             .norm()
             <= self.params.commit_distance_m;
-        if let (Some(f), true, false) = (force, self.params.hand_stiffness_n_per_m > 0.0, committed)
-        {
-            shift += f * (self.params.cue_compliance / self.params.hand_stiffness_n_per_m);
+        let p = &self.params;
+        if let (Some(f), true, false) = (felt.force_n, p.hand_stiffness_n_per_m > 0.0, committed) {
+            shift += f * (p.cue_compliance / p.hand_stiffness_n_per_m);
         }
-        let turn = (aim.rotation * seen.rotation.inverse()).scaled_axis() * gain;
+        let mut turn = (aim.rotation * seen.rotation.inverse()).scaled_axis() * gain;
+        if let (Some(tau), true, false) =
+            (felt.torque_nm, p.hand_stiffness_nm_per_rad > 0.0, committed)
+        {
+            turn += tau * (p.cue_compliance / p.hand_stiffness_nm_per_rad);
+        }
         let amplitude = shift.norm();
         let angle = turn.norm();
-        let p = &self.params;
         let noise_p = gaussian_vector(rng, p.endpoint_noise_ratio * amplitude);
         let noise_r = gaussian_vector(rng, p.endpoint_noise_ratio * angle);
         // A person leans into a spring but does not push the hand's reference ever further
@@ -563,7 +594,43 @@ impl Operator {
             return (self.movement.at(t), decision);
         }
         let force = seen.cue_force_n;
-        let felt = (force.norm() >= p.force_detection_n).then_some(&force);
+        let torque = seen.cue_torque_nm;
+        let felt = Felt {
+            force_n: (force.norm() >= p.force_detection_n).then_some(force),
+            torque_nm: (torque.norm() >= p.force_detection_n * p.rotation_radius_m)
+                .then_some(torque),
+        };
+        // Adopting the cue's orientation: a cue leading to the operator's own target whose
+        // torque turns the hand away from the finger assignment aimed at and toward the other,
+        // consistently for the dwell (the rule that adopts a cue's target, so a transient
+        // torque, such as damping during a turn, does not count), makes that assignment the aim.
+        let leads_here = seen
+            .cue_target
+            .is_some_and(|i| self.targets.get(self.current).is_some_and(|g| g.index == i));
+        match (
+            felt.torque_nm,
+            leads_here && p.cue_compliance > 0.0,
+            self.stage,
+        ) {
+            (Some(tau), true, Stage::PreGrasp | Stage::Grasp) => {
+                let hand_rotation = seen.world_from_hand.rotation;
+                let aimed = self.aim(self.stage, &seen.world_from_hand).rotation;
+                let other = aimed * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+                let lead =
+                    |r: &UnitQuaternion<f64>| tau.dot(&(r * hand_rotation.inverse()).scaled_axis());
+                // Turning the hand away from the aimed assignment and toward the other.
+                if lead(&aimed) < 0.0 && lead(&other) > 0.0 {
+                    self.twin_push_secs += dt_secs;
+                } else {
+                    self.twin_push_secs = 0.0;
+                }
+                if self.twin_push_secs >= p.retarget_dwell_secs / p.cue_compliance {
+                    self.adopted_rotation = Some(other);
+                    self.twin_push_secs = 0.0;
+                }
+            }
+            _ => self.twin_push_secs = 0.0,
+        }
         if self.stage == Stage::Start {
             // The reaction delay, then the choice among the grasp alternatives (Hick–Hyman).
             if t + 1e-12 >= p.reaction_delay_secs + self.decision_secs() {
@@ -680,7 +747,7 @@ impl Operator {
             self.best_distance_m = f64::INFINITY;
             self.progress_secs = t;
             self.check_until_secs = None;
-            self.plan(t, &seen.world_from_hand, felt, rng);
+            self.plan(t, &seen.world_from_hand, &felt, rng);
             return (self.movement.at(t), decision);
         }
         // The end of the current submovement, seen through the delay, once the hand settles.
@@ -697,7 +764,7 @@ impl Operator {
                     // A new aim: progress is measured afresh.
                     self.best_distance_m = f64::INFINITY;
                     self.progress_secs = t;
-                    self.plan(t, &seen.world_from_hand, felt, rng);
+                    self.plan(t, &seen.world_from_hand, &felt, rng);
                 }
                 Stage::Grasp => {
                     let v = seen.hand_twist.fixed_rows::<3>(0).norm();
@@ -711,7 +778,7 @@ impl Operator {
                         (_, true, _) => None,
                         _ => {
                             self.check_until_secs = None;
-                            self.plan(t, &seen.world_from_hand, felt, rng);
+                            self.plan(t, &seen.world_from_hand, &felt, rng);
                             None
                         }
                     };
@@ -719,7 +786,7 @@ impl Operator {
                         // The visual check before closing, unless HG-2's torque has fallen to
                         // zero (seed 000: "informing the operator of reaching the desired grasp
                         // pose and allowing to perform grasping operation").
-                        let arrived = self.task.zero_force_means_arrived && felt.is_none();
+                        let arrived = self.task.zero_force_means_arrived && felt.force_n.is_none();
                         let until = *self.check_until_secs.get_or_insert(if arrived {
                             t
                         } else {
@@ -733,7 +800,7 @@ impl Operator {
                         }
                     }
                 }
-                _ => self.plan(t, &seen.world_from_hand, felt, rng),
+                _ => self.plan(t, &seen.world_from_hand, &felt, rng),
             }
         }
         (self.movement.at(t), decision)
@@ -810,6 +877,7 @@ mod tests {
                 world_from_hand: r.world_from_ref,
                 hand_twist: r.velocity,
                 cue_force_n: Vector3::zeros(),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: None,
             };
             let (_, d) = op.step(percept, dt, rng);
@@ -882,6 +950,7 @@ mod tests {
                 world_from_hand: start,
                 hand_twist: Vector6::zeros(),
                 cue_force_n: Vector3::new(0.0, 3.0, 0.0),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: Some(2),
             };
             if let (_, Decision::Retarget { from, to, reason }) = op.step(percept, 1e-3, &mut rng) {
@@ -915,7 +984,7 @@ mod tests {
         let mut op = operator(params, vec![target_at(target.x, target.y, target.z)], start);
         op.stage = Stage::Grasp;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        op.plan(0.0, &start, None, &mut rng);
+        op.plan(0.0, &start, &Felt::default(), &mut rng);
         op.movement.end.translation.vector
     }
 
@@ -1015,6 +1084,130 @@ mod tests {
         assert!(op.check_secs(1) > op.check_secs(0));
     }
 
+    /// The rotation of the goal `op` plans from a hand at rest at `start` (reference there too)
+    /// with `felt`, noise off.
+    fn planned_turn(params: OperatorParams, start: Isometry3<f64>, felt: &Felt) -> Vector3<f64> {
+        let mut op = operator(params, vec![target_at(0.5, 0.0, 0.3)], start);
+        op.stage = Stage::Grasp;
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        op.plan(0.0, &start, felt, &mut rng);
+        (op.movement.end.rotation * start.rotation.inverse()).scaled_axis()
+    }
+
+    /// Law: a felt torque adds `compliance · τ / K_rot` to the planned turn, the rotational
+    /// twin of the yield to a force; at compliance 0 nothing; once committed, nothing.
+    #[test]
+    fn the_operator_yields_to_a_felt_torque_by_compliance_over_wrist_stiffness() {
+        // The hand 10 cm above the target, turned 0.2 rad about x from its orientation.
+        let start = Isometry3::from_parts(
+            Translation3::new(0.5, 0.0, 0.4),
+            UnitQuaternion::from_euler_angles(PI + 0.2, 0.0, 0.0),
+        );
+        let tau = Vector3::new(0.0, 0.3, -0.2);
+        let felt = Felt {
+            force_n: None,
+            torque_nm: Some(tau),
+        };
+        for compliance in [0.0, 0.5, 1.0] {
+            let params = OperatorParams {
+                endpoint_noise_ratio: 0.0,
+                cue_compliance: compliance,
+                ..OperatorParams::default()
+            };
+            let without = planned_turn(params, start, &Felt::default());
+            let with = planned_turn(params, start, &felt);
+            let want = tau * (compliance / params.hand_stiffness_nm_per_rad);
+            // The turns are small: composing them is adding them to first order; here the
+            // planned rotation is built as exp(turn) exactly, so the difference is exact.
+            assert!(
+                ((with - without) - want).norm() < 1e-12,
+                "{compliance}: {with} {without}"
+            );
+        }
+        // Within the commit distance the operator holds firm.
+        let close = Isometry3::from_parts(Translation3::new(0.5, 0.0, 0.31), start.rotation);
+        let params = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            ..OperatorParams::default()
+        };
+        assert_eq!(
+            planned_turn(params, close, &felt),
+            planned_turn(params, close, &Felt::default())
+        );
+    }
+
+    /// Run `op` on an ideal device for `seconds`, feeling `torque` (from a cue leading to its
+    /// target when `leads`) from `from_secs` on; the aimed rotation at the end.
+    fn aim_after_torque(
+        params: OperatorParams,
+        torque: Vector3<f64>,
+        from_secs: f64,
+        until_secs: f64,
+        seconds: f64,
+    ) -> UnitQuaternion<f64> {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.3),
+        );
+        let mut op = operator(params, vec![target_at(0.55, -0.2, 0.05)], start);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let dt = 1e-3;
+        for k in 0..(seconds / dt) as usize {
+            let t = k as f64 * dt;
+            let r = op.reference(t);
+            let on = t >= from_secs && t < until_secs;
+            let percept = Percept {
+                time_secs: t,
+                world_from_hand: r.world_from_ref,
+                hand_twist: r.velocity,
+                cue_force_n: Vector3::zeros(),
+                cue_torque_nm: if on { torque } else { Vector3::zeros() },
+                cue_target: on.then_some(7),
+            };
+            op.step(percept, dt, &mut rng);
+        }
+        let hand = op.reference(seconds).world_from_ref;
+        op.aim(op.stage, &hand).rotation
+    }
+
+    /// A cue leading to the operator's target whose torque keeps turning the hand away from the
+    /// finger assignment it aims at (and toward the twin) for the dwell makes the twin the aim;
+    /// a shorter torque, or compliance 0, leaves the nearer assignment.
+    #[test]
+    fn a_consistent_torque_toward_the_twin_makes_it_the_aim() {
+        let params = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            force_noise_n: 0.0,
+            torque_noise_nm: 0.0,
+            ..OperatorParams::default()
+        };
+        let own = target_at(0.55, -0.2, 0.05).world_from_grasp.rotation;
+        let twin = own * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+        // The hand starts 0.3 rad about z from the target's own assignment; a torque about the
+        // target's z (world -z for a hand pointing down), against the turn back to it.
+        let hand0 = UnitQuaternion::from_euler_angles(PI, 0.0, 0.3);
+        let back = (own * hand0.inverse()).scaled_axis();
+        let tau = -back.normalize() * 0.5;
+        let dwell = params.retarget_dwell_secs / params.cue_compliance;
+        let aimed = aim_after_torque(params, tau, 1.0, 10.0, 1.0 + dwell + 0.3);
+        assert!(
+            aimed.angle_to(&twin) < 1e-9,
+            "aims {} rad from the twin",
+            aimed.angle_to(&twin)
+        );
+        let brief = aim_after_torque(params, tau, 1.0, 1.0 + 0.5 * dwell, 1.0 + dwell + 0.3);
+        assert!(
+            brief.angle_to(&own) < 1e-9,
+            "a brief torque changed the aim"
+        );
+        let ignoring = OperatorParams {
+            cue_compliance: 0.0,
+            ..params
+        };
+        let kept = aim_after_torque(ignoring, tau, 1.0, 10.0, 1.0 + dwell + 0.3);
+        assert!(kept.angle_to(&own) < 1e-9, "compliance 0 changed the aim");
+    }
+
     /// Time to grasp on an ideal device with a constant felt force `force` (N) throughout.
     fn grasp_time(task: OperatorTask, force: f64) -> f64 {
         let start = Isometry3::from_parts(
@@ -1042,6 +1235,7 @@ mod tests {
                 world_from_hand: r.world_from_ref,
                 hand_twist: r.velocity,
                 cue_force_n: Vector3::new(0.0, 0.0, force),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: Some(7),
             };
             if let (_, Decision::Grasp { .. }) = op.step(percept, 1e-3, &mut rng) {
@@ -1099,6 +1293,7 @@ mod tests {
                 world_from_hand: start,
                 hand_twist: Vector6::zeros(),
                 cue_force_n: Vector3::zeros(),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: None,
             };
             if let (_, Decision::Retarget { from, to, reason }) = op.step(percept, 1e-3, &mut rng) {
@@ -1161,6 +1356,7 @@ mod tests {
                 world_from_hand,
                 hand_twist: twist,
                 cue_force_n: Vector3::zeros(),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: None,
             };
             let (_, d) = op.step(percept, 1e-3, &mut rng);
@@ -1204,6 +1400,7 @@ mod tests {
                 world_from_hand: start,
                 hand_twist: Vector6::zeros(),
                 cue_force_n: Vector3::new(0.0, 3.0, 0.0),
+                cue_torque_nm: Vector3::zeros(),
                 cue_target: Some(2),
             };
             let (_, d) = op.step(percept, 1e-3, &mut rng);
@@ -1225,7 +1422,11 @@ mod tests {
             let mut op = operator(params, vec![target_at(0.5, 0.1, 0.2)], hand);
             op.stage = Stage::Grasp;
             let mut rng = ChaCha8Rng::seed_from_u64(1);
-            op.plan(0.0, &hand, force, &mut rng);
+            let felt = Felt {
+                force_n: force.copied(),
+                torque_nm: None,
+            };
+            op.plan(0.0, &hand, &felt, &mut rng);
             op.movement.at(100.0).world_from_ref.translation.vector
         };
         let f = Vector3::new(3.0, 0.0, 0.0);

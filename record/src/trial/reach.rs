@@ -29,6 +29,7 @@ impl Trial<'_> {
                 world_from_hand: now.world_from_tcp,
                 hand_twist: now.slave_twist,
                 cue_force_n: self.felt_force,
+                cue_torque_nm: self.felt_torque,
                 cue_target: self.felt_target,
             },
             self.dt,
@@ -106,10 +107,11 @@ impl Trial<'_> {
         });
     }
 
-    /// What the operator feels next tick: the rendered force, and where a cue with an
+    /// What the operator feels next tick: the rendered force and torque, and where a cue with an
     /// equilibrium leads (HG-2's and P8/P9's target; HG-1's gradient has none).
     fn feel(&mut self, cue: &Cue) {
         self.felt_force = cue.wrench.fixed_rows::<3>(0).into_owned();
+        self.felt_torque = cue.wrench.fixed_rows::<3>(3).into_owned();
         self.felt_target = match self.policy.law {
             CueLaw::Hg2(_) | CueLaw::Guide(_) if cue.wrench != Vector6::zeros() => cue.target,
             _ => None,

@@ -120,6 +120,7 @@ pub struct Trial<'a> {
     /// What the operator feels: the rendered force and the cue's equilibrium, from the last
     /// tick's cue.
     pub(super) felt_force: Vector3<f64>,
+    pub(super) felt_torque: Vector3<f64>,
     pub(super) felt_target: Option<usize>,
     /// The gripper's opening, m.
     pub(super) opening: f64,
@@ -240,6 +241,7 @@ impl<'a> Trial<'a> {
             memory: CueMemory::default(),
             cue_data,
             felt_force: Vector3::zeros(),
+            felt_torque: Vector3::zeros(),
             felt_target: None,
             opening: p.open_width_m,
             phase: Phase::Reach,
