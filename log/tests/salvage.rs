@@ -312,3 +312,37 @@ fn a_salvaged_prefix_is_read_the_same_through_a_file_and_streamed() {
     }
     assert_eq!(n, whole.messages.len());
 }
+
+/// The index's per-topic message counts equal the messages the reader returns on each topic,
+/// for every topic of a trial log (many channels, ids from 1 up).
+#[test]
+fn per_topic_counts_of_the_index_match_the_messages() {
+    let path = golden("task2-p2-seed6.mcap");
+    let contents = read_file(&path).unwrap();
+    let reader = graspcue_log::mcap_read::LogReader::open(&path).unwrap();
+    let index = reader.index();
+    let mut topics: Vec<&str> = contents
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    topics.sort();
+    topics.dedup();
+    assert!(topics.len() > 10, "{topics:?}");
+    for topic in topics {
+        let ids: Vec<u16> = contents
+            .channels
+            .values()
+            .filter(|c| c.topic == topic)
+            .map(|c| c.id)
+            .collect();
+        assert_eq!(index.channel_ids(topic), ids, "{topic}");
+        let n = contents
+            .messages
+            .iter()
+            .filter(|m| ids.contains(&m.channel_id))
+            .count() as u64;
+        assert_eq!(index.message_count_on(topic), n, "{topic}");
+    }
+    assert_eq!(index.message_count_on("/no/such/topic"), 0);
+}

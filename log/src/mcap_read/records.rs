@@ -424,3 +424,38 @@ pub(crate) fn count_messages(records: &[u8]) -> Option<u64> {
     }
     Some(n)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every opcode of the MCAP specification (its "Records" section) has its name, reserved
+    /// and private ranges theirs.
+    #[test]
+    fn every_opcode_is_named_as_the_specification_names_it() {
+        let spec = [
+            (0x01, "header"),
+            (0x02, "footer"),
+            (0x03, "schema"),
+            (0x04, "channel"),
+            (0x05, "message"),
+            (0x06, "chunk"),
+            (0x07, "message index"),
+            (0x08, "chunk index"),
+            (0x09, "attachment"),
+            (0x0A, "attachment index"),
+            (0x0B, "statistics"),
+            (0x0C, "metadata"),
+            (0x0D, "metadata index"),
+            (0x0E, "summary offset"),
+            (0x0F, "data end"),
+        ];
+        for (code, name) in spec {
+            assert_eq!(opcode_name(code), name, "opcode {code:#04x}");
+        }
+        assert_eq!(opcode_name(0x00), "unknown record");
+        assert_eq!(opcode_name(0x10), "unknown record");
+        assert_eq!(opcode_name(0x80), "private record");
+        assert_eq!(opcode_name(0xff), "private record");
+    }
+}
