@@ -449,6 +449,26 @@ fn a_state_without_velocities_is_reported_not_used() {
         &["cue_zone_target"],
         "",
     );
+    // Too few positions: reported the same way, never read past the end (the master's /tf is
+    // then not checked at that time either: FK needs the 7 joints).
+    check(
+        "few-positions",
+        HG2,
+        &|c| {
+            let t = tamper::<JointState>(
+                c,
+                "/master/joint_states",
+                |k, _| k == 900,
+                |m| m.position.truncate(5),
+            );
+            at(
+                t,
+                "the /master/joint_states at the same log time has 5 positions and 7 velocities",
+            )
+        },
+        &["robot_tf", "cue_zone_target"],
+        "",
+    );
 }
 
 /// Costs and cues are compared relatively, with a floor of 1: HG-1's largest online gradient
