@@ -887,10 +887,8 @@ fn check_ranking(
         let evaluation = plan.evaluations.get(i).and_then(Option::as_ref);
         match evaluation {
             Some(e) => {
-                chk.cost_h.compare(
-                    (e.cost_h - c.cost_h).abs() / e.cost_h.abs().max(1.0),
-                    what("H", c.cost_h, e.cost_h),
-                );
+                chk.cost_h
+                    .compare(relative(c.cost_h, e.cost_h), what("H", c.cost_h, e.cost_h));
                 chk.reachable.compare(same(e.reachable, c.reachable), || {
                     format!(
                         "candidate {i}: logged reachable={} recomputed {}",

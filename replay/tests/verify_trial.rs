@@ -516,6 +516,24 @@ fn costs_compare_relative_to_the_recomputed_value() {
         .map(|c| c.name)
         .collect();
     assert_eq!(failed, ["cost_online"], "{}", report.to_text());
+    // The ranking's H likewise (a candidate's H of about 80).
+    for (factor, passes) in [(1.0 + 1e-10, true), (1.0 + 1e-8, false)] {
+        let mut contents = read_file(golden(GRASPS)).unwrap();
+        tamper::<GraspRanking>(
+            &mut contents,
+            "/grasps/ranking",
+            |_, _| true,
+            |r| {
+                let c = evaluated(r);
+                assert!(c.cost_h.abs() > 10.0, "{}", c.cost_h);
+                c.cost_h *= factor;
+            },
+        );
+        let dst = scratch(&format!("relative-h-{passes}.mcap"));
+        write_contents(&contents, &dst, &WriterOptions::default()).unwrap();
+        let report = verify_grasp_log(&dst).unwrap();
+        assert_eq!(report.passed(), passes, "{}", report.to_text());
+    }
 }
 
 /// A message that does not decode fails `decode` with the number of such messages as its
