@@ -31,12 +31,7 @@ fn tamper<M: RosMessage>(
     change: impl Fn(&mut M),
 ) -> u64 {
     let mut contents = read_file(src).unwrap();
-    let channels: Vec<u16> = contents
-        .channels
-        .values()
-        .filter(|c| c.topic == topic)
-        .map(|c| c.id)
-        .collect();
+    let channels = contents.channel_ids(topic);
     let mut k = 0;
     let mut when = None;
     for m in contents.messages.iter_mut() {

@@ -330,6 +330,7 @@ fn per_topic_counts_of_the_index_match_the_messages() {
     topics.dedup();
     assert!(topics.len() > 10, "{topics:?}");
     for topic in topics {
+        // Computed here, not by either library function.
         let ids: Vec<u16> = contents
             .channels
             .values()
@@ -337,6 +338,7 @@ fn per_topic_counts_of_the_index_match_the_messages() {
             .map(|c| c.id)
             .collect();
         assert_eq!(index.channel_ids(topic), ids, "{topic}");
+        assert_eq!(contents.channel_ids(topic), ids, "{topic}");
         let n = contents
             .messages
             .iter()

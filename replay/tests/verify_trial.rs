@@ -40,12 +40,7 @@ fn tamper<M: RosMessage>(
     select: impl Fn(usize, &M) -> bool,
     mut change: impl FnMut(&mut M),
 ) -> u64 {
-    let channels: Vec<u16> = contents
-        .channels
-        .values()
-        .filter(|c| c.topic == topic)
-        .map(|c| c.id)
-        .collect();
+    let channels = contents.channel_ids(topic);
     let mut k = 0;
     for m in contents.messages.iter_mut() {
         if !channels.contains(&m.channel_id) {
@@ -68,12 +63,7 @@ fn remove<M: RosMessage>(
     topic: &str,
     select: impl Fn(usize, &M) -> bool,
 ) -> u64 {
-    let channels: Vec<u16> = contents
-        .channels
-        .values()
-        .filter(|c| c.topic == topic)
-        .map(|c| c.id)
-        .collect();
+    let channels = contents.channel_ids(topic);
     let mut k = 0;
     for (i, m) in contents.messages.iter().enumerate() {
         if !channels.contains(&m.channel_id) {

@@ -663,14 +663,18 @@ impl LogContents {
             .and_then(|c| self.schemas.get(&c.schema_id))
     }
 
-    /// Messages on `topic`, in log-time order.
-    pub fn messages_on<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a LogMessage> + 'a {
-        let ids: Vec<u16> = self
-            .channels
+    /// The channel ids of `topic`, ascending.
+    pub fn channel_ids(&self, topic: &str) -> Vec<u16> {
+        self.channels
             .values()
             .filter(|c| c.topic == topic)
             .map(|c| c.id)
-            .collect();
+            .collect()
+    }
+
+    /// Messages on `topic`, in log-time order.
+    pub fn messages_on<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a LogMessage> + 'a {
+        let ids = self.channel_ids(topic);
         self.messages
             .iter()
             .filter(move |m| ids.contains(&m.channel_id))
