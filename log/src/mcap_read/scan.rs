@@ -1043,7 +1043,22 @@ pub(crate) fn check_chunk<R: Read + Seek>(
     // The whole compressed chunk in the window at once (one read; the scan's CRC of the data
     // section then finds it there too), unless it is huge.
     if data_len <= PREFETCH_BYTES {
-        src.get(data_off, data_len as usize)?;
+        let input = src.get(data_off, data_len as usize)?;
+        // zstd straight from the window into `out` (no stream buffer between them) when the
+        // chunk decodes to exactly its declared size; anything else takes the streaming path
+        // below, which reports what is wrong.
+        if compression == "zstd"
+            && input.len() as u64 == data_len
+            && uncompressed_size <= BULK_ZSTD_MAX_BYTES
+        {
+            out.clear();
+            out.reserve(uncompressed_size as usize);
+            if let Ok(n) = zstd::bulk::decompress_to_buffer(input, &mut *out) {
+                if n as u64 == uncompressed_size {
+                    return Ok(check_crc(out, crc));
+                }
+            }
+        }
     }
     if let Err(k) = decompress(
         compression,
@@ -1054,19 +1069,27 @@ pub(crate) fn check_chunk<R: Read + Seek>(
     ) {
         return Ok(Err((k, None)));
     }
+    Ok(check_crc(out, crc))
+}
+
+/// Largest declared chunk size decompressed in one call (a larger one streams).
+const BULK_ZSTD_MAX_BYTES: u64 = 64 * 1024 * 1024;
+
+/// A decompressed chunk's records against its `uncompressed_crc` (0: not stored).
+fn check_crc(out: &[u8], crc: u32) -> Result<(), (DamageKind, Option<u64>)> {
     if crc != 0 {
         let computed = crc32fast::hash(out);
         if computed != crc {
-            return Ok(Err((
+            return Err((
                 DamageKind::ChunkCrcMismatch {
                     stored: crc,
                     computed,
                 },
                 count_messages(out),
-            )));
+            ));
         }
     }
-    Ok(Ok(()))
+    Ok(())
 }
 
 impl DamageReport {
@@ -1082,5 +1105,73 @@ impl DamageReport {
             messages_lost,
         });
         self.items.len() - 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    /// `check_chunk` on `data` (the whole "file") declared to decompress to `declared` bytes.
+    fn check(data: &[u8], compression: &str, declared: u64, crc: u32) -> (Vec<u8>, String) {
+        let mut src = Src::new(Cursor::new(data.to_vec())).unwrap();
+        let mut out = Vec::new();
+        let r = check_chunk(
+            &mut src,
+            0,
+            data.len() as u64,
+            compression,
+            declared,
+            crc,
+            &mut out,
+        )
+        .unwrap();
+        (out, format!("{r:?}"))
+    }
+
+    /// The one-call zstd path and the streaming path agree on every outcome: the records, a
+    /// CRC mismatch, a size that is not the declared one (either way), and a corrupt frame.
+    #[test]
+    fn zstd_in_one_call_reports_what_the_stream_reports() {
+        let records: Vec<u8> = (0..20_000u32)
+            .flat_map(|i| (i * 7919).to_le_bytes())
+            .collect();
+        let z = zstd::bulk::compress(&records, 3).unwrap();
+        let crc = crc32fast::hash(&records);
+        let n = records.len() as u64;
+        let (out, r) = check(&z, "zstd", n, crc);
+        assert_eq!(r, "Ok(())");
+        assert_eq!(out, records);
+        let (_, r) = check(&z, "zstd", n, crc ^ 1);
+        assert!(r.contains("ChunkCrcMismatch"), "{r}");
+        for declared in [n - 1, n + 1, n / 2, 2 * n] {
+            let (_, r) = check(&z, "zstd", declared, crc);
+            let actual = if declared < n { declared + 1 } else { n };
+            assert_eq!(
+                r,
+                format!(
+                    "Err((ChunkSizeMismatch {{ declared: {declared}, actual: {actual} }}, None))"
+                ),
+                "declared {declared}"
+            );
+        }
+        let mut bad = z.clone();
+        let mid = bad.len() / 2;
+        bad[mid..mid + 16].fill(0xff);
+        let (_, r) = check(&bad, "zstd", n, crc);
+        assert!(
+            r.contains("ChunkDecompression") || r.contains("ChunkCrcMismatch"),
+            "{r}"
+        );
+        // The same damage through the streaming path alone (`decompress`) gives the same kind.
+        let mut streamed = Vec::new();
+        let direct = decompress("zstd", &bad[..], bad.len() as u64, n, &mut streamed);
+        let kind = if r.contains("ChunkDecompression") {
+            "ChunkDecompression"
+        } else {
+            "Ok"
+        };
+        assert!(format!("{direct:?}").starts_with(kind), "{direct:?} vs {r}");
     }
 }
