@@ -142,6 +142,41 @@ fn on_approach(g: &PoolGrasp, hand: &Vector3<f64>) -> bool {
     (grasp - hand).norm() <= (grasp - g.world_from_pregrasp.translation.vector).norm()
 }
 
+/// The indices of the finite `scores`, best first (score descending, ties by index: the
+/// order of a sort by that total order), each found by a scan of the ones left.
+struct BestFirst<'a> {
+    scores: &'a [f64],
+    left: Vec<usize>,
+}
+
+impl<'a> BestFirst<'a> {
+    fn new(scores: &'a [f64]) -> Self {
+        BestFirst {
+            scores,
+            left: (0..scores.len())
+                .filter(|&k| scores[k].is_finite())
+                .collect(),
+        }
+    }
+}
+
+impl Iterator for BestFirst<'_> {
+    type Item = usize;
+
+    fn next(&mut self) -> Option<usize> {
+        let s = self.scores;
+        let (at, _) = self.left.iter().enumerate().reduce(|best, cur| {
+            let (b, c) = (*best.1, *cur.1);
+            if s[c].total_cmp(&s[b]).then(b.cmp(&c)).is_gt() {
+                cur
+            } else {
+                best
+            }
+        })?;
+        Some(self.left.swap_remove(at))
+    }
+}
+
 /// The guidance at the hand pose `world_from_hand` moving with `twist` (base frame) at sim time
 /// `time_secs`. `reachable(k)` says whether pool candidate `k` can be grasped from the arm's
 /// current configuration, and in which orientation (its grasp's, or its finger-swapped twin's,
@@ -203,21 +238,15 @@ pub fn guide_cue(
             v.is_some()
         }
     };
-    // Best first (ties by pool order); the first reachable one is the best.
-    let mut order: Vec<usize> = (0..pool.len())
-        .filter(|k| ranked.scores[*k].is_finite())
-        .collect();
-    order.sort_by(|a, b| {
-        ranked.scores[*b]
-            .total_cmp(&ranked.scores[*a])
-            .then(a.cmp(b))
-    });
+    // Best first (ties by pool order); the first reachable one is the best. The walk usually
+    // ends at the first or second candidate, so the order is drawn lazily (`BestFirst`)
+    // rather than sorted whole: the same order, the same reachability checks.
     let target_ok = memory
         .target
         .filter(|t| *t < pool.len())
         .is_some_and(|t| is_reachable(t, memory));
     let mut best = None;
-    for k in order {
+    for k in BestFirst::new(&ranked.scores) {
         if Some(k) == memory.target && target_ok {
             best = Some(k);
             break;
@@ -617,6 +646,34 @@ mod tests {
         let (target, aim) = at(p.recheck_secs * 1.5, &mut |_| Some(twin));
         assert_eq!(target, Some(0));
         assert!(aim.angle_to(&twin) < 1e-12);
+    }
+
+    /// The lazy best-first walk is the order of a sort by score descending, ties by index,
+    /// over the finite scores (ties and non-finite scores drawn often).
+    #[test]
+    fn best_first_is_the_sorted_order() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for n in 0..40 {
+            let scores: Vec<f64> = (0..n)
+                .map(|_| match next() % 8 {
+                    0 => f64::NAN,
+                    1 => f64::INFINITY,
+                    2 => -f64::INFINITY,
+                    3 => 0.5,
+                    _ => (next() % 1000) as f64 / 250.0 - 1.0,
+                })
+                .collect();
+            let mut sorted: Vec<usize> = (0..n).filter(|&k| scores[k].is_finite()).collect();
+            sorted.sort_by(|a, b| scores[*b].total_cmp(&scores[*a]).then(a.cmp(b)));
+            let walked: Vec<usize> = BestFirst::new(&scores).collect();
+            assert_eq!(walked, sorted, "scores {scores:?}");
+        }
     }
 
     #[test]
