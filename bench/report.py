@@ -294,6 +294,18 @@ def cmd_render(work, crit_root, report_path):
             None if target is None or rtf is None else rtf >= target)
     dec_path = work / "decode.json"
     decoded = json.loads(dec_path.read_text()) if dec_path.exists() else []
+    p7_log = next((r for r in decoded if pathlib.Path(r["file"]).name == "task1-p7-seed18.mcap"),
+                  None)
+    for key, label in (("zstd1", "zstd level 1 (the recorder's)"), ("lz4", "lz4"),
+                       ("none", "no compression")):
+        t = crit.get(f"write/{key}_inline/task1-p7-seed18")
+        sim = (p7_log or {}).get("sim_secs") or 0.0
+        rtf = sim * 1e9 / t if t and sim > 0 else None
+        msgs = f"{p7_log['messages']} messages, {sim:.2f} s simulated" if p7_log else "—"
+        row("4", f"the log writer alone, {label}, on one thread: every message of "
+            f"`task1-p7-seed18.mcap` ({msgs}; `write/{key}_inline/task1-p7-seed18`), the "
+            "writer thread's work under the trial loop", f"{fmt_ns(t)} = "
+            f"{'—' if rtf is None else f'{rtf:.0f}x'} real time", "", "", "—", None)
     py_p2 = next((r for r in decoded if pathlib.Path(r["file"]).name == "task2-p2-seed6.mcap"), None)
     for key, label, target in (
             ("read/decode_all/task2-p2-seed6", "scan, stream and decode every message", None),

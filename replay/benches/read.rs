@@ -10,11 +10,18 @@
 //! - `verify/task2-p1-seed2`, `verify/task2-p2-seed6`: `graspcue verify` of the golden P1 and P2
 //!   trials in-process (decode, FK of every `/tf`, every cue and cost recomputed).
 //!
+//! - `write/*/task1-p7-seed18`: the log writer alone on every message of the golden Task I P7
+//!   trial (24,197 messages, 9.49 s simulated; read into memory once, outside the timing),
+//!   written inline (no writer thread) with the recorder's zstd level 1 and, for comparison, lz4
+//!   and no compression: the work the recorder's writer thread does for such a trial, the floor
+//!   under a trial loop with full logging whatever the loop's own cost.
+//!
 //! The Python figure and `graspcue verify`'s wall time come from `scripts/bench-report`, run in
 //! the same sitting.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use graspcue_log::mcap_read::LogReader;
+use graspcue_log::mcap_read::{write_contents, LogReader};
+use graspcue_log::mcap_write::{Compression, WriterOptions};
 use graspcue_log::msgs::Decoded;
 use graspcue_model::panda::{fk, Data, JointVector, Model};
 use std::path::PathBuf;
@@ -73,6 +80,31 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+    let p7 = golden("task1-p7-seed18.mcap");
+    let contents = graspcue_log::mcap_read::read_file(&p7).unwrap();
+    let out =
+        std::env::temp_dir().join(format!("graspcue-bench-write-{}.mcap", std::process::id()));
+    let mut g = c.benchmark_group("write");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(contents.messages.len() as u64));
+    for (name, compression) in [
+        ("zstd1", Compression::Zstd),
+        ("lz4", Compression::Lz4),
+        ("none", Compression::None),
+    ] {
+        let options = WriterOptions {
+            background: false,
+            ..WriterOptions::with_compression(compression)
+        };
+        g.bench_function(format!("{name}_inline/task1-p7-seed18"), |b| {
+            b.iter(|| {
+                let s = write_contents(&contents, &out, &options).unwrap();
+                assert_eq!(s.message_count, contents.messages.len() as u64);
+            })
+        });
+    }
+    g.finish();
+    let _ = std::fs::remove_file(&out);
     let mut g = c.benchmark_group("verify");
     g.sample_size(10);
     g.throughput(Throughput::Elements(n));
