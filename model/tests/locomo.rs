@@ -715,6 +715,10 @@ fn results_are_deterministic_for_a_seed() {
 /// order the code once ran them: all-pairs search, the brute-force collision check, the
 /// per-point metric and eq. (11) `R = k · C_i^{w_0} · C_j^{w_1}` on each free rotation, sorted
 /// by score descending, then `(i, j, k)`. Returns `(i, j, k, score bits, [C_i, C_j] bits)`.
+///
+/// The contact candidates are every point, or one per voxel of `params.candidate_voxel_m`
+/// (`voxel_representatives`), the object points only with `params.objects_only`; the metric is
+/// every point's.
 fn reference_hypotheses(
     cloud: &PointCloud,
     gripper: &ParallelGripper,
@@ -722,10 +726,16 @@ fn reference_hypotheses(
     table_z: Option<f64>,
 ) -> Vec<(usize, usize, usize, u64, [u64; 2])> {
     let metric = locomo::metric(cloud, params).unwrap();
-    let all: Vec<usize> = (0..cloud.len()).collect();
+    let mut candidates: Vec<usize> = match params.candidate_voxel_m {
+        Some(v) => locomo::voxel_representatives(cloud, v),
+        None => (0..cloud.len()).collect(),
+    };
+    if params.objects_only {
+        candidates.retain(|&i| matches!(cloud.labels[i], Label::Object(_)));
+    }
     let pairs = contact_pairs_brute_force(
         cloud,
-        &all,
+        &candidates,
         gripper.min_opening_m,
         gripper.max_opening_m,
         locomo::cone_cos(params.friction_coefficient),
@@ -764,6 +774,16 @@ fn raw_candidates_equal_the_reference_pipeline_at_any_thread_count() {
         clouds.push((random_cloud(250, 100 + seed), None));
         clouds.push((random_cloud(250, 200 + seed), Some(-0.03)));
     }
+    // Object, table and obstacle points mixed, for the object-only candidates.
+    let mut mixed = random_cloud(250, 300);
+    for (k, l) in mixed.labels.iter_mut().enumerate() {
+        *l = match k % 3 {
+            0 => Label::Table,
+            1 => Label::Obstacle,
+            _ => Label::Object(0),
+        };
+    }
+    clouds.push((mixed, None));
     let params = [
         LocomoParams::default(),
         LocomoParams {
@@ -771,6 +791,17 @@ fn raw_candidates_equal_the_reference_pipeline_at_any_thread_count() {
             weights: [0.3, 0.7],
             score_scale: 2.0,
             friction_coefficient: 2.0,
+            ..LocomoParams::default()
+        },
+        // Contact candidates a subset of the points (the metric then computed at them only).
+        LocomoParams {
+            candidate_voxel_m: Some(0.012),
+            ..LocomoParams::default()
+        },
+        LocomoParams {
+            candidate_voxel_m: Some(0.01),
+            objects_only: true,
+            weights: [0.3, 0.7],
             ..LocomoParams::default()
         },
     ];

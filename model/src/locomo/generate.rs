@@ -7,7 +7,7 @@ use super::cloud::{voxel_representatives, PointCloud};
 use super::collision::{rotation_table, tcp_rotation, Collider, ColliderScratch, Frame};
 use super::gripper::ParallelGripper;
 use super::index::PointIndex;
-use super::metric::{metric_with_index, pad_contact_moment, pad_point_capacity};
+use super::metric::{metric_at, metric_with_index, pad_contact_moment, pad_point_capacity};
 use super::pairs::{cone_cos, feature_frame, feature_frame_with_unit_normal, PairSearch};
 use super::{ContactMoment, LocomoError, LocomoParams};
 use rayon::prelude::*;
@@ -95,7 +95,7 @@ fn hypotheses(
     gripper: &ParallelGripper,
     params: &LocomoParams,
     table_z: Option<f64>,
-) -> Result<(Vec<Hyp>, usize, PointIndex, Vec<f64>), LocomoError> {
+) -> Result<(Vec<Hyp>, usize), LocomoError> {
     cloud.validate()?;
     params.validate()?;
     if !gripper.is_valid() {
@@ -107,7 +107,6 @@ fn hypotheses(
         }
     }
     let index = PointIndex::new(&cloud.points);
-    let metric = metric_with_index(cloud, &index, params);
     let mut candidates = match params.candidate_voxel_m {
         Some(v) => voxel_representatives(cloud, v),
         None => (0..cloud.len()).collect(),
@@ -122,6 +121,14 @@ fn hypotheses(
         gripper.max_opening_m,
         cone_cos(params.friction_coefficient),
     );
+    // The per-point moment reads `C` at the two contacts only, both contact candidates; the
+    // finger-pad moment (eq. (10)) sums it over the pad's vicinity, any point of the cloud.
+    let metric = match params.contact_moment {
+        ContactMoment::PerPoint if search.contacts().len() < cloud.len() => {
+            metric_at(cloud, &index, params, search.contacts())
+        }
+        _ => metric_with_index(cloud, &index, params),
+    };
     let cs = rotation_table(params.rotations);
     let collider = Collider::new(cloud, gripper, params, table_z);
     let pad_ns = pad_point_capacity(
@@ -131,16 +138,19 @@ fn hypotheses(
     );
     // Eq. (11)'s factors `C^{w}` per point, for the per-point moment: `score_of` on the pair's
     // `[C_i, C_j]` is `(k · C_i^{w_0}) · C_j^{w_1}`, the same products of the same powers.
+    // Only the contact candidates' are read.
     let powers: Vec<[f64; 2]> = match params.contact_moment {
-        ContactMoment::PerPoint => metric
-            .iter()
-            .map(|&c| {
-                [
+        ContactMoment::PerPoint => {
+            let mut powers = vec![[0.0; 2]; cloud.len()];
+            for &i in search.contacts() {
+                let c = metric[i];
+                powers[i] = [
                     params.score_scale * c.max(0.0).powf(params.weights[0]),
                     c.max(0.0).powf(params.weights[1]),
-                ]
-            })
-            .collect(),
+                ];
+            }
+            powers
+        }
         ContactMoment::FingerPad { .. } => Vec::new(),
     };
 
@@ -231,7 +241,7 @@ fn hypotheses(
     for (h, _) in chunks {
         hyps.extend(h);
     }
-    Ok((hyps, pair_count, index, metric))
+    Ok((hyps, pair_count))
 }
 
 fn materialize(cloud: &PointCloud, params: &LocomoParams, h: &Hyp) -> Option<GraspCandidate> {
@@ -296,7 +306,7 @@ pub fn generate(
     params: &LocomoParams,
     table_z: Option<f64>,
 ) -> Result<GraspSet, LocomoError> {
-    let (mut hyps, pair_count, _, _) = hypotheses(cloud, gripper, params, table_z)?;
+    let (mut hyps, pair_count) = hypotheses(cloud, gripper, params, table_z)?;
     let raw_count = hyps.len();
     let pool = &params.pool;
     let mut kept: Vec<GraspCandidate> = Vec::new();
@@ -383,7 +393,7 @@ pub fn generate_raw(
     params: &LocomoParams,
     table_z: Option<f64>,
 ) -> Result<Vec<GraspCandidate>, LocomoError> {
-    let (mut hyps, _, _, _) = hypotheses(cloud, gripper, params, table_z)?;
+    let (mut hyps, _) = hypotheses(cloud, gripper, params, table_z)?;
     hyps.par_sort_unstable_by(hyp_order);
     Ok(hyps
         .iter()

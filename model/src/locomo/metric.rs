@@ -60,28 +60,57 @@ pub fn metric_with_index(
     let sigma_var = params.sigma_var();
     // Every point's value is independent of the others': rayon over the points, collected in
     // order (the same values at any thread count).
-    cloud
-        .points
-        .par_iter()
-        .zip(&cloud.normals)
-        .map(|(p, n)| {
-            // The tree's order is fixed for a given cloud, so the sum is reproducible (the
-            // same order and sum as collecting `within_unsorted` and folding over it).
-            let mut sum = Vector3::zeros();
-            let mut count = 0usize;
-            index.visit_within(p, params.rho_m, |j| {
-                sum += cloud.points[j].coords;
-                count += 1;
-            });
-            let zms = if count == 0 {
-                Vector3::zeros()
-            } else {
-                sum / count as f64 - p.coords
-            };
-            let nn = n.normalize();
-            locomo_value(&zms_error(&zms, &nn), sigma_var)
-        })
+    (0..cloud.len())
+        .into_par_iter()
+        .map(|i| point_metric(cloud, index, params.rho_m, sigma_var, i))
         .collect()
+}
+
+/// [`metric_with_index`] at the points `at` only (indices into the cloud): the same values
+/// there, 0 at every other point. For callers that read `C` at a subset (the contact candidates
+/// of the per-point moment).
+pub(crate) fn metric_at(
+    cloud: &PointCloud,
+    index: &PointIndex,
+    params: &LocomoParams,
+    at: &[usize],
+) -> Vec<f64> {
+    let sigma_var = params.sigma_var();
+    let values: Vec<f64> = at
+        .par_iter()
+        .map(|&i| point_metric(cloud, index, params.rho_m, sigma_var, i))
+        .collect();
+    let mut out = vec![0.0; cloud.len()];
+    for (&i, v) in at.iter().zip(values) {
+        out[i] = v;
+    }
+    out
+}
+
+/// `C` of cloud point `i` (eqs. (7)–(9)): its neighbourhood within `rho_m` summed in the
+/// tree's order (fixed for a given cloud, so the sum is reproducible: the same order and sum
+/// as collecting `within_unsorted` and folding over it).
+fn point_metric(
+    cloud: &PointCloud,
+    index: &PointIndex,
+    rho_m: f64,
+    sigma_var: f64,
+    i: usize,
+) -> f64 {
+    let p = &cloud.points[i];
+    let mut sum = Vector3::zeros();
+    let mut count = 0usize;
+    index.visit_within(p, rho_m, |j| {
+        sum += cloud.points[j].coords;
+        count += 1;
+    });
+    let zms = if count == 0 {
+        Vector3::zeros()
+    } else {
+        sum / count as f64 - p.coords
+    };
+    let nn = cloud.normals[i].normalize();
+    locomo_value(&zms_error(&zms, &nn), sigma_var)
 }
 
 /// The largest number of cloud points a finger pad of `length_m × width_m` can cover on a
