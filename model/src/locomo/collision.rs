@@ -335,6 +335,31 @@ impl Collider {
         }
     }
 
+    /// Whether the table blocks every rotation of a pair whose midpoint has height `mid_z` and
+    /// whose closing axis has `z` component `axis_z` (`Xf.z`), found before its feature frame:
+    /// the rotation-independent bound of the table test (a box's lowest corner stays below
+    /// the table at every rotation), with `|(Yf.z, Zf.z)| = sqrt(1 − Xf.z²)` taken 1e-7 larger
+    /// than any rounding of the frame can make it, and the heights 1e-12 m lower. When this
+    /// holds, [`Collider::free_rotations`] of that pair returns 0.
+    #[inline]
+    pub(crate) fn table_blocks_every_rotation(&self, mid_z: f64, axis_z: f64) -> bool {
+        let Some(zmin) = self.table_min_z else {
+            return false;
+        };
+        if !(mid_z.is_finite() && axis_z.is_finite()) {
+            return false;
+        }
+        let rho = (1.0 - axis_z * axis_z).max(0.0).sqrt() + 1e-7;
+        self.raw_boxes
+            .iter()
+            .zip(&self.table_reach)
+            .any(|(b, reach)| {
+                let hy = b.half_extents().y;
+                let base = mid_z + axis_z * b.center.y - axis_z.abs() * hy;
+                base + rho * reach.hi_reach < zmin - EPS - 1e-12
+            })
+    }
+
     /// A fresh scratch (no witnesses) for [`Collider::free_rotations`].
     pub(crate) fn scratch(&self) -> ColliderScratch {
         ColliderScratch {
@@ -611,4 +636,59 @@ pub(crate) fn tcp_rotation(f: &Rotation3<f64>, c: f64, s: f64) -> nalgebra::Matr
     let yf = m.column(1).into_owned();
     let zf = m.column(2).into_owned();
     nalgebra::Matrix3::from_columns(&[zf * c - yf * s, xf, yf * c + zf * s])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::locomo::cloud::Label;
+    use crate::locomo::pairs::{cone_cos, contact_pairs};
+    use nalgebra::Vector3;
+
+    /// The bound before the frame is sound: every pair it says the table blocks at every
+    /// rotation has no free rotation in the brute-force definition, on a box resting on the
+    /// table and on one just above it; and it decides a large share of the pairs.
+    #[test]
+    fn the_table_bound_before_the_frame_only_drops_blocked_pairs() {
+        let gripper = ParallelGripper::franka_hand();
+        for (z0, clearance) in [(0.025, 0.0), (0.03, 0.004), (0.06, 0.0)] {
+            let mut cloud = PointCloud::new();
+            cloud.push_box_faces(
+                Vector3::new(0.0, 0.0, z0),
+                Vector3::new(0.03, 0.05, 0.025),
+                0.006,
+                Label::Object(0),
+            );
+            let params = LocomoParams {
+                table_clearance_m: clearance,
+                ..LocomoParams::default()
+            };
+            let all: Vec<usize> = (0..cloud.len()).collect();
+            let pairs = contact_pairs(&cloud, &all, 0.002, 0.08, cone_cos(1.0));
+            let col = Collider::new(&cloud, &gripper, &params, Some(0.0));
+            let dropped: Vec<(usize, usize)> = pairs
+                .iter()
+                .copied()
+                .filter(|&(i, j)| {
+                    let (p1, p2) = (&cloud.points[i], &cloud.points[j]);
+                    let d = p2 - p1;
+                    col.table_blocks_every_rotation((p1.z + p2.z) * 0.5, d.z / d.norm())
+                })
+                .collect();
+            let free =
+                free_rotations_brute_force(&cloud, &gripper, &params, Some(0.0), &dropped).unwrap();
+            assert!(free.iter().all(|&m| m == 0), "box at z {z0}");
+            if z0 < 0.05 {
+                assert!(
+                    dropped.len() * 4 > pairs.len(),
+                    "box at z {z0}: {} of {} pairs dropped",
+                    dropped.len(),
+                    pairs.len()
+                );
+            }
+            // Without a table nothing is dropped.
+            let no_table = Collider::new(&cloud, &gripper, &params, None);
+            assert!(!no_table.table_blocks_every_rotation(0.0, 0.0));
+        }
+    }
 }

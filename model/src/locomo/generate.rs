@@ -168,8 +168,15 @@ fn hypotheses(
         let n1 = cloud.normals[i].try_normalize(0.0);
         search.partners(i, |j| {
             w.pair_count += 1;
-            let Some((mid, f)) = feature_frame_with_unit_normal(p1, n1.as_ref(), &cloud.points[j])
-            else {
+            // A pair the table blocks at every rotation has no hypothesis: skipped before its
+            // frame (the midpoint's height and the closing axis's z, the frame's own
+            // expressions).
+            let p2 = &cloud.points[j];
+            let d = p2 - p1;
+            if collider.table_blocks_every_rotation((p1.z + p2.z) * 0.5, d.z / d.norm()) {
+                return;
+            }
+            let Some((mid, f)) = feature_frame_with_unit_normal(p1, n1.as_ref(), p2) else {
                 return;
             };
             let free = collider.free_rotations(&mut w.scratch, &Frame::new(&mid, &f));
