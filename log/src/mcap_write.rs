@@ -286,10 +286,14 @@ impl Sink {
         }
     }
 
-    fn attach(&mut self, att: mcap::Attachment<'static>) -> std::result::Result<(), SinkError> {
+    /// The attachment's bytes are copied only for the writer thread.
+    fn attach(&mut self, att: mcap::Attachment<'_>) -> std::result::Result<(), SinkError> {
         match self {
             Sink::Inline(w) => Ok(w.attach(&att)?),
-            Sink::Background(b) => b.queue(Command::Attach(att)),
+            Sink::Background(b) => b.queue(Command::Attach(mcap::Attachment {
+                data: std::borrow::Cow::Owned(att.data.into_owned()),
+                ..att
+            })),
         }
     }
 
@@ -1014,7 +1018,7 @@ impl LogWriter {
             create_time: create_time_nanos,
             name: name.to_owned(),
             media_type: media_type.to_owned(),
-            data: std::borrow::Cow::Owned(data.to_vec()),
+            data: std::borrow::Cow::Borrowed(data),
         };
         let r = self.writer()?.attach(att);
         r.map_err(|e| self.sink_err(format!("attach {name}"), e))
