@@ -155,6 +155,13 @@ impl TableReach {
     }
 }
 
+/// The rotation-independent part of box `b`'s lowest height for a pair whose midpoint is at
+/// height `mid_z` and whose closing axis has `z` component `axis_z` ([`TableReach`]).
+#[inline(always)]
+fn table_base(b: &GripperBox, mid_z: f64, axis_z: f64) -> f64 {
+    mid_z + axis_z * b.center.y - axis_z.abs() * b.half_extents().y
+}
+
 /// Bit k set = rotation k puts a box below `zmin` (the definition's table test). Boxes whose
 /// rotation-independent range of lowest heights lies clearly above `zmin` are not evaluated,
 /// and one clearly below blocks every rotation.
@@ -169,8 +176,7 @@ fn table_blocked(
     let r1 = fr.x[2];
     let mut exact = 0u8;
     for (bi, b) in raw_boxes.iter().enumerate() {
-        let hy = b.half_extents().y;
-        let base = fr.mid[2] + r1 * b.center.y - r1.abs() * hy;
+        let base = table_base(b, fr.mid[2], r1);
         if base + rho * reach[bi].hi_reach < zmin - EPS {
             return all_mask(cs.len());
         }
@@ -354,8 +360,7 @@ impl Collider {
             .iter()
             .zip(&self.table_reach)
             .any(|(b, reach)| {
-                let hy = b.half_extents().y;
-                let base = mid_z + axis_z * b.center.y - axis_z.abs() * hy;
+                let base = table_base(b, mid_z, axis_z);
                 base + rho * reach.hi_reach < zmin - EPS - 1e-12
             })
     }
