@@ -211,6 +211,36 @@ fn bad_study_arguments_are_usage_errors() {
 }
 
 #[test]
+fn two_scenarios_of_one_name_are_refused_before_anything_is_written() {
+    // Logs are named `<scenario name>-<policy>-seed<S>.mcap`: a copy of task2.toml under
+    // another file name keeps `name = "task2"`, and its logs would overwrite task2's.
+    let d = dir("same_name");
+    std::fs::create_dir_all(&d).unwrap();
+    let copy = d.join("task2-copy.toml");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/scenarios/task2.toml"),
+        &copy,
+    )
+    .unwrap();
+    let out = d.join("out");
+    let scenarios = format!("task2,{}", copy.display());
+    let (code, _, err) = graspcue(&[
+        "study",
+        "--scenarios",
+        &scenarios,
+        "--policies",
+        "P1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    for needle in ["task2-copy.toml", "task2.toml", "name = \"task2\"", "overwrite"] {
+        assert!(err.contains(needle), "{needle:?} not in: {err}");
+    }
+    assert!(!out.exists(), "nothing written: {err}");
+}
+
+#[test]
 fn ctrl_c_ends_a_study_with_finished_logs_and_a_summary() {
     let out = dir("interrupted");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_graspcue"))

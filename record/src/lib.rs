@@ -57,6 +57,18 @@ pub enum RecordError {
     /// The output's directory does not exist.
     #[error("log: {out}: the directory {dir} does not exist")]
     NoDirectory { out: PathBuf, dir: PathBuf },
+    /// Two scenarios of a study have the same `name`, so their logs would have the same file
+    /// names in the same directory and one would overwrite the other.
+    #[error(
+        "scene: {second}: name = {name:?} is also the name of {first}; their logs in {out} would \
+         overwrite each other (give each scenario its own name)"
+    )]
+    DuplicateScenarioName {
+        name: String,
+        first: PathBuf,
+        second: PathBuf,
+        out: PathBuf,
+    },
     /// A finished log could not be moved to its name.
     #[error("log: renaming {from} to {to}: {source}")]
     Rename {

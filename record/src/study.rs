@@ -123,6 +123,19 @@ pub fn run_study(
     stop: &AtomicBool,
     on_done: &(dyn Fn(&StudyRecord) + Sync),
 ) -> Result<Vec<StudyRecord>, RecordError> {
+    // Log names are `<scenario name>-<policy>-seed<S>.mcap`: two scenarios of one name in one
+    // directory would write the same files. Checked before anything is written.
+    let mut named: BTreeMap<(&Path, &str), &Path> = BTreeMap::new();
+    for s in scenarios {
+        if let Some(first) = named.insert((&s.out, &s.scenario.file.name), &s.path) {
+            return Err(RecordError::DuplicateScenarioName {
+                name: s.scenario.file.name.clone(),
+                first: first.to_path_buf(),
+                second: s.path.clone(),
+                out: s.out.clone(),
+            });
+        }
+    }
     for s in scenarios {
         std::fs::create_dir_all(&s.out).map_err(|source| RecordError::CreateDir {
             path: s.out.clone(),
