@@ -55,6 +55,7 @@ fn cases() -> Vec<(&'static str, Box<dyn Fn(&str) -> String>, &'static str)> {
         ("intuitive_number", replace("intuitive_grasp = \"horizontal_bar\"", "intuitive_grasp = 1"), "intuitive_grasp"),
         // Out of range or meaningless values.
         ("depth_error_negative", replace("intuitive_grasp = \"horizontal_bar\"", "intuitive_grasp = \"horizontal_bar\"\ndepth_error_ratio = -0.1"), "depth_error_ratio"),
+        ("depth_bias_too_negative", replace("intuitive_grasp = \"horizontal_bar\"", "intuitive_grasp = \"horizontal_bar\"\ndepth_bias_ratio = -1.0"), "depth_bias_ratio"),
         ("eye_nan", replace("intuitive_grasp = \"horizontal_bar\"", "intuitive_grasp = \"horizontal_bar\"\neye_m = [1.0, nan, 0.5]"), "eye_m"),
         ("eye_two", replace("intuitive_grasp = \"horizontal_bar\"", "intuitive_grasp = \"horizontal_bar\"\neye_m = [1.0, 0.5]"), "eye_m"),
         ("table_size_zero", replace("size_xy_m = [0.9, 1.2]", "size_xy_m = [0.0, 1.2]"), "size_xy_m"),

@@ -459,14 +459,14 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Seed 001: guidance "diminishes problems associated with the spatial awareness caused due to
 /// lack of direct depth perception" and reduces task time against unassisted teleoperation.
 /// In the clutter scene the operator watches through a camera and misjudges depth
-/// (`[operator] depth_error_ratio`); without cues they reach for the can from the top (the
+/// (`[operator] depth_bias_ratio`); without cues they reach for the can from the top (the
 /// intuitive grasp), with P8 the guidance toward the re-ranked best pulls the hand onto its
 /// path. Over 20 seeds, among the trials that reach a grasp, P8's median hand path and median
 /// time to grasp are both below P1's.
 #[test]
 fn clutter_p8_reaches_a_grasp_with_a_shorter_hand_path_than_p1() {
     let scenario = load("clutter.toml");
-    assert!(scenario.trial.operator.depth_error_ratio > 0.0);
+    assert!(scenario.trial.operator.depth_bias_ratio < 0.0);
     let mut paths = std::collections::BTreeMap::new();
     let mut times = std::collections::BTreeMap::new();
     // One thread per policy (each trial is serial and seeded, so the order does not matter).

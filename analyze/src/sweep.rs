@@ -163,7 +163,7 @@ pub fn point_of_file(path: &Path) -> Option<usize> {
 
 /// The claims at one point, from its trials (all of one `sweep.point`); `None` for no trial.
 /// An axis the point leaves at the baseline may have different values in different scenarios
-/// (the clutter scene's own `depth_error_ratio`): such a value is `baseline` (unknown) for the
+/// (the clutter scene's own `depth_bias_ratio`): such a value is `baseline` (unknown) for the
 /// point as a whole, and the point is left out of that parameter's figure.
 pub fn evaluate_point(trials: &[&TrialData]) -> Result<Option<SweepPoint>, AnalyzeError> {
     let infos: Vec<PointInfo> = trials.iter().filter_map(|t| point_info(t)).collect();

@@ -554,6 +554,12 @@ impl Validator<'_> {
     pub(crate) fn fraction(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
         self.within(field, x, 0.0, 1.0)
     }
+
+    /// A systematic depth misjudgement, as the mean of a scale `1 + b`: above -0.9 (a view
+    /// that removes nine tenths of every depth error is not one to correct by) and at most 1.
+    pub(crate) fn depth_bias(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.within(field, x, -0.9, 1.0)
+    }
 }
 
 /// Two views over the table: front-high and side-high, both looking at the table centre.

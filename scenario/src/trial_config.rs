@@ -57,6 +57,7 @@
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //! max_lead_m = 0.05                   # ... and puts the reference at most this far past the aim
 //! depth_error_ratio = 0.0             # depth misjudgement along the line of sight, per movement
+//! depth_bias_ratio = 0.0              # its mean: -0.26 underestimates by 26 % (Renner et al. 2013)
 //! # eye_m = [1.05, 0.0, 0.55]         # the viewpoint (default: the first [[camera.views]])
 //! internal_model_gain = 0.0           # share of the device's dynamics cancelled by feedforward
 //!
@@ -217,6 +218,7 @@ section! {
         correction_gain: f64 => positive_one,
         max_lead_m: f64 => non_negative_one,
         depth_error_ratio: f64 => non_negative_one,
+        depth_bias_ratio: f64 => depth_bias,
         internal_model_gain: f64 => fraction,
     } extra {
         /// A `[[grasps]]` name: the first target is the pool candidate nearest it.

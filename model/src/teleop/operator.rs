@@ -33,8 +33,10 @@
 //!   backs off to the pre-grasp pose and re-plans; on the second stall the target is given up
 //!   for the nearest other one.
 //! - **Depth perception**: through a camera view the part of an error along the line of sight
-//!   is misjudged; each planned movement scales it by `1 + e`, `e ~ N(0, depth_error_ratio)`.
-//!   The error shrinks with the distance left, so it costs corrective submovements, not
+//!   is misjudged; each planned movement scales it by `1 + b + e`: `b = depth_bias_ratio`, the
+//!   systematic compression of distances in mediated views (Renner, Velichkovsky & Helmert
+//!   2013: about 74 % of the modelled distance on average, `b` = −0.26), and
+//!   `e ~ N(0, depth_error_ratio)`, a spread from movement to movement. The error shrinks with the distance left, so it costs corrective submovements, not
 //!   accuracy (seed 001: guidance diminishes "problems associated with the spatial awareness
 //!   caused due to lack of direct depth perception").
 //! - **Corrections** are planned once the seen hand has settled (slower than
@@ -135,6 +137,11 @@ pub struct OperatorParams {
     /// deviation (0: perfect depth perception). Seed 001 names the "lack of direct depth
     /// perception" of teleoperation through camera views as what its guidance diminishes.
     pub depth_error_ratio: f64,
+    /// Systematic depth misjudgement: the mean of the scale above is `1 + depth_bias_ratio`
+    /// (negative: distances along the line of sight are underestimated; 0: none). Renner,
+    /// Velichkovsky & Helmert (2013, ACM Computing Surveys 46(2)) found distances in virtual
+    /// views estimated at about 74 % of the modelled ones on average: −0.26.
+    pub depth_bias_ratio: f64,
     /// Where the operator views the scene from (world frame, m); the scenario's first camera
     /// view unless `[operator] eye_m` says otherwise.
     pub eye_m: Option<Vector3<f64>>,
@@ -182,6 +189,7 @@ impl Default for OperatorParams {
             correction_gain: 0.8,
             max_lead_m: 0.05,
             depth_error_ratio: 0.0,
+            depth_bias_ratio: 0.0,
             eye_m: None,
             internal_model_gain: 0.0,
         }
@@ -520,12 +528,20 @@ impl Operator {
         let now = self.movement.at(time_secs).world_from_ref;
         let gain = self.params.correction_gain;
         let mut error = aim.translation.vector - seen.translation.vector;
-        if let (Some(eye), true) = (self.params.eye_m, self.params.depth_error_ratio > 0.0) {
+        let (bias, spread) = (self.params.depth_bias_ratio, self.params.depth_error_ratio);
+        if let (Some(eye), true) = (self.params.eye_m, spread > 0.0 || bias != 0.0) {
             let sight = seen.translation.vector - eye;
             let range = sight.norm();
             if range > 1e-9 {
                 let u = sight / range;
-                let misjudged = standard_normal(rng) * self.params.depth_error_ratio;
+                // The spread is drawn only where there is one, so a scene without it draws
+                // from the trial's RNG exactly as before the bias existed.
+                let misjudged = bias
+                    + if spread > 0.0 {
+                        standard_normal(rng) * spread
+                    } else {
+                        0.0
+                    };
                 error += u * (error.dot(&u) * misjudged);
             }
         }
@@ -844,7 +860,7 @@ impl Operator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
+    use rand::{RngCore, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     fn target_at(x: f64, y: f64, z: f64) -> OperatorTarget {
@@ -1028,6 +1044,104 @@ mod tests {
             ..params
         };
         assert!((planned_goal(exact, hand, target, 1) - target).norm() < 1e-12);
+    }
+
+    /// The planned goal and the next draw of the trial's RNG after planning it.
+    fn planned_goal_and_next_draw(
+        params: OperatorParams,
+        hand: Vector3<f64>,
+        target: Vector3<f64>,
+        seed: u64,
+    ) -> (Vector3<f64>, u64) {
+        let down = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0);
+        let start = Isometry3::from_parts(Translation3::from(hand), down);
+        let mut op = operator(params, vec![target_at(target.x, target.y, target.z)], start);
+        op.stage = Stage::Grasp;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        op.plan(0.0, &start, &Felt::default(), &mut rng);
+        (op.movement.end.translation.vector, rng.next_u64())
+    }
+
+    #[test]
+    fn depth_bias_compresses_the_error_along_the_line_of_sight() {
+        let eye = Vector3::new(1.0, 0.0, 0.5);
+        let hand = Vector3::new(0.5, 0.0, 0.5);
+        let biased = OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            correction_gain: 1.0,
+            max_lead_m: 1.0,
+            depth_bias_ratio: -0.26,
+            eye_m: Some(eye),
+            ..OperatorParams::default()
+        };
+        // An error partly along the line of sight (x) and partly across it (y, z): the
+        // movement covers 74 % of the part along it (Renner et al. 2013's mean), all of the
+        // part across it, for every seed; and it draws from the RNG exactly what the operator
+        // without the bias draws (the spread is 0, so no extra normal).
+        let error = Vector3::new(-0.1, 0.04, -0.03);
+        let target = hand + error;
+        let unbiased = OperatorParams {
+            depth_bias_ratio: 0.0,
+            ..biased
+        };
+        for seed in 0..20 {
+            let (goal, next) = planned_goal_and_next_draw(biased, hand, target, seed);
+            let expected = hand + Vector3::new(0.74 * error.x, error.y, error.z);
+            assert!((goal - expected).norm() < 1e-12, "{goal:?} vs {expected:?}");
+            let (exact, next_unbiased) = planned_goal_and_next_draw(unbiased, hand, target, seed);
+            assert!((exact - target).norm() < 1e-12);
+            assert_eq!(next, next_unbiased, "seed {seed}: the bias drew from the RNG");
+        }
+        // With a spread as well, the scale along the line of sight has mean 1 + b and the
+        // spread as its standard deviation.
+        let both = OperatorParams {
+            depth_error_ratio: 0.2,
+            ..biased
+        };
+        let n = 4000;
+        let along = hand + Vector3::new(-0.1, 0.0, 0.0);
+        let scales: Vec<f64> = (0..n)
+            .map(|seed| (planned_goal(both, hand, along, seed).x - hand.x) / -0.1)
+            .collect();
+        let mean = scales.iter().sum::<f64>() / n as f64;
+        let sd = (scales.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        assert!((mean - 0.74).abs() < 0.02, "mean scale {mean}");
+        assert!((sd - 0.2).abs() < 0.015, "sd {sd}");
+    }
+
+    #[test]
+    fn a_compressed_depth_costs_corrections_not_the_grasp() {
+        // The eye behind the start, looking along the reach: most of the error lies along the
+        // line of sight. With Renner et al.'s compression each movement falls 26 % short along
+        // it, so the operator still grasps the target (the error shrinks with what is left)
+        // but needs more corrective submovements. The bias draws nothing from the RNG, so
+        // each seed's noise is the same with and without it: the comparison is seed by seed.
+        let start = Isometry3::from_parts(
+            Translation3::new(0.3, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let target = Vector3::new(0.55, -0.2, 0.05);
+        let eye = start.translation.vector - (target - start.translation.vector).normalize();
+        let run = |bias: f64, seed: u64| {
+            let params = OperatorParams {
+                depth_bias_ratio: bias,
+                eye_m: Some(eye),
+                ..OperatorParams::default()
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut op = operator(params, vec![target_at(target.x, target.y, target.z)], start);
+            run_ideal(&mut op, 20.0, &mut rng).expect("grasps")
+        };
+        let mut slower = 0;
+        for seed in 0..10 {
+            let (t_exact, i_exact) = run(0.0, seed);
+            let (t_compressed, i_compressed) = run(-0.26, seed);
+            assert_eq!((i_exact, i_compressed), (7, 7), "seed {seed}");
+            if t_compressed > t_exact {
+                slower += 1;
+            }
+        }
+        assert!(slower >= 8, "compressed slower in {slower} of 10 seeds");
     }
 
     #[test]
