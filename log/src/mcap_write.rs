@@ -314,6 +314,15 @@ impl Sink {
 }
 
 /// The summary section and footer written, the file flushed: the one way either sink ends.
+/// How an error names a message write: by its channel's topic, or by the channel id when the
+/// channel is unknown (a raw write on an id never added).
+fn message_action(topic: Option<&str>, channel_id: u16) -> String {
+    match topic {
+        Some(topic) => format!("write message on {topic}"),
+        None => format!("write message on channel {channel_id}"),
+    }
+}
+
 fn finish_writer(mut w: mcap::Writer<CountingFile>) -> mcap::McapResult<Finished> {
     let summary = w.finish()?;
     let mut file = w.into_inner();
@@ -502,6 +511,8 @@ fn write_on_thread(
     recycle: mpsc::Sender<Batch>,
 ) {
     let mut failed = false;
+    // Each channel's topic, to name it in an error (the messages carry only the channel id).
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
     let fail = |failed: &mut bool, action: String, source: mcap::McapError| {
         *failed = true;
         let _ = answer.send(Reply::Failed { action, source });
@@ -537,13 +548,19 @@ fn write_on_thread(
                 encoding,
                 metadata,
             } => match w.add_channel(schema_id, &topic, &encoding, &metadata) {
-                Ok(id) => drop(answer.send(Reply::Id(id))),
+                Ok(id) => {
+                    topics.insert(id, topic);
+                    drop(answer.send(Reply::Id(id)))
+                }
                 Err(e) => fail(&mut failed, format!("add channel {topic}"), e),
             },
             Command::Messages(mut batch) => {
                 for (header, start, end) in &batch.headers {
                     if let Err(e) = w.write_to_known_channel(header, &batch.bytes[*start..*end]) {
-                        let action = format!("write message on channel {}", header.channel_id);
+                        let action = message_action(
+                            topics.get(&header.channel_id).map(String::as_str),
+                            header.channel_id,
+                        );
                         fail(&mut failed, action, e);
                         break;
                     }
@@ -858,7 +875,6 @@ impl LogWriter {
             log_time_nanos,
             publish_time_nanos,
             &data,
-            &|| format!("write message on {}", topic.name()),
         );
         self.encode_buf = data;
         written
@@ -931,11 +947,10 @@ impl LogWriter {
             log_time_nanos,
             publish_time_nanos,
             data,
-            &|| format!("write message on channel {channel_id}"),
         )
     }
 
-    /// One message; `action` names it in an error.
+    /// One message; an error names it by its channel's topic.
     fn write_message(
         &mut self,
         channel_id: u16,
@@ -943,7 +958,6 @@ impl LogWriter {
         log_time_nanos: u64,
         publish_time_nanos: u64,
         data: &[u8],
-        action: &dyn Fn() -> String,
     ) -> Result<()> {
         let header = MessageHeader {
             channel_id,
@@ -952,7 +966,11 @@ impl LogWriter {
             publish_time: publish_time_nanos,
         };
         let r = self.writer()?.write_message(&header, data);
-        r.map_err(|e| self.sink_err(action(), e))?;
+        if let Err(e) = r {
+            let topic = self.topics_by_id.get(&channel_id).map(String::as_str);
+            let action = message_action(topic, channel_id);
+            return Err(self.sink_err(action, e));
+        }
         self.message_bytes += data.len() as u64;
         self.message_count += 1;
         if let Some(tap) = self.tap.as_mut() {

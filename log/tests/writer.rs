@@ -590,8 +590,8 @@ fn a_write_failure_is_reported_with_the_file_and_the_action() {
             "background {background}: {text}"
         );
         assert!(
-            text.contains("write message on"),
-            "background {background}: {text}"
+            text.contains("write message on /blob"),
+            "background {background}: the topic named: {text}"
         );
     }
 }
