@@ -785,7 +785,7 @@ pub fn pool_costs(dir: &Path, trial: &TrialData) -> Result<Figure, AnalyzeError>
 
 #[cfg(test)]
 mod tests {
-    use super::rank_label;
+    use super::{rank_label, tick_label};
 
     fn check(x: f64, expect: &str) {
         assert_eq!(rank_label(x), expect, "rank_label({x})");
@@ -804,6 +804,24 @@ mod tests {
         check(-1.0, "");
         check(9.999_999_999_99, "10");
     }
+
+    #[test]
+    fn parameter_ticks_have_no_negative_zero() {
+        // -0.4 + 0.05 * 8, as a tick walk from the range's start reaches it.
+        let walked = (0..8).fold(-0.4f64, |x, _| x + 0.05);
+        assert!(walked != 0.0 && walked.abs() < 1e-12);
+        for (x, expect) in [
+            (walked, "0.0"),
+            (-0.0, "0.0"),
+            (-0.35, "-0.35"),
+            (2.0, "2.0"),
+            (0.125, "0.125"),
+            (0.1 + 0.2, "0.3"),
+            (300.0, "300.0"),
+        ] {
+            assert_eq!(tick_label(x), expect, "tick_label({x})");
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -817,6 +835,20 @@ pub struct EffectSeries {
     pub title: String,
     pub points: Vec<(f64, f64, Option<(f64, f64)>)>,
     pub claimed: ClaimedSize,
+}
+
+/// A parameter axis's tick: at most six decimals, trailing zeros dropped but one kept, and a
+/// tick that is zero up to rounding written `0.0` (plotters' own labels wrote `-0.0` for a
+/// tick reached by summing negative steps).
+fn tick_label(x: f64) -> String {
+    let x = if x.abs() < 1e-9 { 0.0 } else { x };
+    let text = format!("{x:.6}");
+    let trimmed = text.trim_end_matches('0');
+    if trimmed.ends_with('.') {
+        format!("{trimmed}0")
+    } else {
+        trimmed.to_owned()
+    }
 }
 
 /// The lowest effect a sweep figure's band is drawn to, as a fraction (-100 %).
@@ -867,6 +899,7 @@ where
         chart
             .configure_mesh()
             .light_line_style(TRANSPARENT)
+            .x_label_formatter(&|x| tick_label(*x))
             .x_desc(key)
             .y_desc("effect (% reduction)")
             .label_style(font(12))
