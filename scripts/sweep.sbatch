@@ -22,6 +22,7 @@ case "${SET:-operator}" in
             --sweep operator.force_detection_n=0.3:1.0:2
             --sweep operator.stall_secs=1.0:3.0:2
             --sweep operator.depth_error_ratio=0.0:0.3:2
+            --sweep operator.depth_bias_ratio=-0.4:0.0:2
             --sweep policy.p7.kp_nm_per_rad=2.0:8.0:2
         ) ;;
     cue)
