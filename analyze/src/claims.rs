@@ -459,7 +459,7 @@ pub fn evaluate(groups: &[GroupRow], trials: &[&TrialData]) -> Vec<Claim> {
             ("P7", &["P7"]),
             ("P1", &["P1"]),
             ClaimedSize::About(claimed),
-            "one simulated operator; the operator model's parameters have no published values (see the sweep)",
+            "one simulated operator; several of the operator model's defaults have no published value (docs/operator-model.md; see the sweep)",
         ));
     }
 
