@@ -234,7 +234,12 @@ fn two_scenarios_of_one_name_are_refused_before_anything_is_written() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 1, "{err}");
-    for needle in ["task2-copy.toml", "task2.toml", "name = \"task2\"", "overwrite"] {
+    for needle in [
+        "task2-copy.toml",
+        "task2.toml",
+        "name = \"task2\"",
+        "overwrite",
+    ] {
         assert!(err.contains(needle), "{needle:?} not in: {err}");
     }
     assert!(!out.exists(), "nothing written: {err}");

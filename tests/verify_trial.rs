@@ -22,7 +22,8 @@ fn golden(name: &str) -> String {
     format!("datasets/golden/{name}")
 }
 
-/// Rewrite the `index`-th message of `topic` in a copy of `src`; returns its log time.
+/// Rewrite the first message of `topic` that `select` picks in a copy of `src`; returns its
+/// log time.
 fn tamper<M: RosMessage>(
     src: &str,
     dst: &Path,
@@ -31,21 +32,7 @@ fn tamper<M: RosMessage>(
     change: impl Fn(&mut M),
 ) -> u64 {
     let mut contents = read_file(src).unwrap();
-    let channels = contents.channel_ids(topic);
-    let mut k = 0;
-    let mut when = None;
-    for m in contents.messages.iter_mut() {
-        if !channels.contains(&m.channel_id) {
-            continue;
-        }
-        let mut msg = M::decode(&m.data).unwrap();
-        if when.is_none() && select(k, &msg) {
-            change(&mut msg);
-            m.data = msg.encode().unwrap();
-            when = Some(m.log_time);
-        }
-        k += 1;
-    }
+    let when = contents.rewrite_first(topic, select, change).unwrap();
     write_contents(&contents, dst, &WriterOptions::default()).unwrap();
     when.expect("a message was selected")
 }

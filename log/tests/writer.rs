@@ -595,3 +595,69 @@ fn a_write_failure_is_reported_with_the_file_and_the_action() {
         );
     }
 }
+
+/// `LogContents::rewrite_first`: the picked message is changed in place (its record, times
+/// and every other message kept, so the rewritten file differs from the original exactly
+/// there); nothing picked is `None`; a message of the wrong type is an error naming the
+/// type and the topic.
+#[test]
+fn rewrite_first_changes_exactly_the_picked_message() {
+    let path = common::temp_dir("rewrite").join("src.mcap");
+    let mut w = LogWriter::create(&path, &WriterOptions::default()).unwrap();
+    let ticks = write_ticks(&mut w, 50, 7);
+    w.finish().unwrap();
+    let original = read_file(&path).unwrap();
+
+    let mut contents = read_file(&path).unwrap();
+    // The cue of the 30th tick, picked by its count on the topic.
+    let when = contents
+        .rewrite_first("/cue", |k, _: &Cue| k == 30, |c| c.f = -1.0)
+        .unwrap();
+    assert_eq!(when, Some(ticks[30].0));
+    assert_eq!(contents.messages.len(), original.messages.len());
+    let changed: Vec<usize> = (0..contents.messages.len())
+        .filter(|&i| contents.messages[i] != original.messages[i])
+        .collect();
+    assert_eq!(changed.len(), 1, "one message changed: {changed:?}");
+    let (a, b) = (
+        &original.messages[changed[0]],
+        &contents.messages[changed[0]],
+    );
+    assert_eq!(
+        (a.channel_id, a.sequence, a.log_time, a.publish_time),
+        (b.channel_id, b.sequence, b.log_time, b.publish_time)
+    );
+    let cue = Cue::decode(&b.data).unwrap();
+    let expected = Cue {
+        f: -1.0,
+        ..ticks[30].1.clone()
+    };
+    assert_eq!(cue, expected);
+
+    // Picked by content: the first cue whose f is below -0.5 is the one just changed.
+    let again = contents
+        .rewrite_first("/cue", |_, c: &Cue| c.f < -0.5, |c| c.f = 0.25)
+        .unwrap();
+    assert_eq!(again, Some(ticks[30].0));
+    assert_eq!(
+        contents
+            .rewrite_first("/cue", |k, _: &Cue| k == 50, |_| {})
+            .unwrap(),
+        None,
+        "50 cues: none has count 50"
+    );
+    assert_eq!(
+        contents
+            .rewrite_first("/no/such", |_, _: &Cue| true, |_| {})
+            .unwrap(),
+        None
+    );
+    let err = contents
+        .rewrite_first("/cue", |_, _: &JointState| true, |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("sensor_msgs/msg/JointState") && err.contains("/cue"),
+        "{err}"
+    );
+}

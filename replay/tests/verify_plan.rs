@@ -5,7 +5,7 @@
 
 use graspcue_log::mcap_read::{read_file, write_contents};
 use graspcue_log::mcap_write::WriterOptions;
-use graspcue_log::msgs::{GraspRanking, RosMessage};
+use graspcue_log::msgs::GraspRanking;
 use graspcue_replay::verify::{verify_grasp_log, Check};
 use std::path::{Path, PathBuf};
 
@@ -24,20 +24,10 @@ fn scratch(name: &str) -> PathBuf {
 /// A copy of `src` with its `/grasps/ranking` message changed.
 fn tamper(src: &Path, dst: &Path, change: &dyn Fn(&mut GraspRanking)) {
     let mut contents = read_file(src).unwrap();
-    let channel = contents
-        .channels
-        .values()
-        .find(|c| c.topic == "/grasps/ranking")
-        .unwrap()
-        .id;
-    let m = contents
-        .messages
-        .iter_mut()
-        .find(|m| m.channel_id == channel)
+    let when = contents
+        .rewrite_first("/grasps/ranking", |_, _: &GraspRanking| true, change)
         .unwrap();
-    let mut ranking = GraspRanking::decode(&m.data).unwrap();
-    change(&mut ranking);
-    m.data = ranking.encode().unwrap();
+    assert!(when.is_some(), "{}: no /grasps/ranking", src.display());
     write_contents(&contents, dst, &WriterOptions::default()).unwrap();
 }
 

@@ -38,23 +38,12 @@ fn tamper<M: RosMessage>(
     contents: &mut LogContents,
     topic: &str,
     select: impl Fn(usize, &M) -> bool,
-    mut change: impl FnMut(&mut M),
+    change: impl FnOnce(&mut M),
 ) -> u64 {
-    let channels = contents.channel_ids(topic);
-    let mut k = 0;
-    for m in contents.messages.iter_mut() {
-        if !channels.contains(&m.channel_id) {
-            continue;
-        }
-        let mut msg = M::decode(&m.data).unwrap();
-        if select(k, &msg) {
-            change(&mut msg);
-            m.data = msg.encode().unwrap();
-            return m.log_time;
-        }
-        k += 1;
-    }
-    panic!("no message of {topic} was selected")
+    contents
+        .rewrite_first(topic, select, change)
+        .unwrap()
+        .unwrap_or_else(|| panic!("no message of {topic} was selected"))
 }
 
 /// Remove the first message of `topic` that `select` picks; returns its log time.

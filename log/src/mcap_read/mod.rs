@@ -680,6 +680,40 @@ impl LogContents {
             .filter(move |m| ids.contains(&m.channel_id))
     }
 
+    /// Rewrites the first message on `topic` that `select` picks (given its count among the
+    /// topic's messages, from 0, and the message decoded as `M`): `change` edits it and it is
+    /// encoded back in place, its record (times, sequence) kept. Returns its log time, or
+    /// `None` when no message was picked. A message of the topic that is not an `M` is an
+    /// error naming the type and the topic. For making a log with a known difference (a test
+    /// of verify, a tampered copy).
+    pub fn rewrite_first<M: RosMessage>(
+        &mut self,
+        topic: &str,
+        select: impl Fn(usize, &M) -> bool,
+        change: impl FnOnce(&mut M),
+    ) -> Result<Option<u64>> {
+        let cdr = |source| LogError::Cdr {
+            type_name: M::TYPE_NAME.to_owned(),
+            topic: Some(topic.to_owned()),
+            source,
+        };
+        let ids = self.channel_ids(topic);
+        let mut k = 0;
+        for m in self.messages.iter_mut() {
+            if !ids.contains(&m.channel_id) {
+                continue;
+            }
+            let mut msg = M::decode(&m.data).map_err(cdr)?;
+            if select(k, &msg) {
+                change(&mut msg);
+                m.data = msg.encode().map_err(cdr)?;
+                return Ok(Some(m.log_time));
+            }
+            k += 1;
+        }
+        Ok(None)
+    }
+
     /// The first metadata record named `name`.
     pub fn metadata_named(&self, name: &str) -> Option<&MetadataRecord> {
         self.metadata.iter().find(|m| m.name == name)
