@@ -1090,7 +1090,10 @@ mod tests {
             assert!((goal - expected).norm() < 1e-12, "{goal:?} vs {expected:?}");
             let (exact, next_unbiased) = planned_goal_and_next_draw(unbiased, hand, target, seed);
             assert!((exact - target).norm() < 1e-12);
-            assert_eq!(next, next_unbiased, "seed {seed}: the bias drew from the RNG");
+            assert_eq!(
+                next, next_unbiased,
+                "seed {seed}: the bias drew from the RNG"
+            );
         }
         // With a spread as well, the scale along the line of sight has mean 1 + b and the
         // spread as its standard deviation.
