@@ -995,13 +995,19 @@ mod tests {
         target: Vector3<f64>,
         seed: u64,
     ) -> Vector3<f64> {
-        let down = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0);
-        let start = Isometry3::from_parts(Translation3::from(hand), down);
-        let mut op = operator(params, vec![target_at(target.x, target.y, target.z)], start);
-        op.stage = Stage::Grasp;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        op.plan(0.0, &start, &Felt::default(), &mut rng);
-        op.movement.end.translation.vector
+        planned_goal_and_next_draw(params, hand, target, seed).0
+    }
+
+    /// The depth tests' operator: no end-point noise, corrections that remove the whole seen
+    /// error, no lead cap, eyes at `eye`.
+    fn line_of_sight_params(eye: Vector3<f64>) -> OperatorParams {
+        OperatorParams {
+            endpoint_noise_ratio: 0.0,
+            correction_gain: 1.0,
+            max_lead_m: 1.0,
+            eye_m: Some(eye),
+            ..OperatorParams::default()
+        }
     }
 
     #[test]
@@ -1009,12 +1015,8 @@ mod tests {
         let eye = Vector3::new(1.0, 0.0, 0.5);
         let hand = Vector3::new(0.5, 0.0, 0.5);
         let params = OperatorParams {
-            endpoint_noise_ratio: 0.0,
-            correction_gain: 1.0,
-            max_lead_m: 1.0,
             depth_error_ratio: 0.3,
-            eye_m: Some(eye),
-            ..OperatorParams::default()
+            ..line_of_sight_params(eye)
         };
         // Across the line of sight (y, z here) the error is seen exactly.
         for seed in 0..20 {
@@ -1067,12 +1069,8 @@ mod tests {
         let eye = Vector3::new(1.0, 0.0, 0.5);
         let hand = Vector3::new(0.5, 0.0, 0.5);
         let biased = OperatorParams {
-            endpoint_noise_ratio: 0.0,
-            correction_gain: 1.0,
-            max_lead_m: 1.0,
             depth_bias_ratio: -0.26,
-            eye_m: Some(eye),
-            ..OperatorParams::default()
+            ..line_of_sight_params(eye)
         };
         // An error partly along the line of sight (x) and partly across it (y, z): the
         // movement covers 74 % of the part along it (Renner et al. 2013's mean), all of the
