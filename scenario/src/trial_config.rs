@@ -57,7 +57,7 @@
 //! correction_gain = 0.8               # a correction removes this fraction of the seen error
 //! max_lead_m = 0.05                   # ... and puts the reference at most this far past the aim
 //! depth_error_ratio = 0.0             # depth misjudgement along the line of sight, per movement
-//! depth_bias_ratio = 0.0              # its mean: -0.26 underestimates by 26 % (Renner et al. 2013)
+//! depth_bias_ratio = 0.0              # systematic: -0.26 judges depth at 74 % (Renner et al. 2013)
 //! # eye_m = [1.05, 0.0, 0.55]         # the viewpoint (default: the first [[camera.views]])
 //! internal_model_gain = 0.0           # share of the device's dynamics cancelled by feedforward
 //!

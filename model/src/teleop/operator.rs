@@ -36,9 +36,10 @@
 //!   is misjudged; each planned movement scales it by `1 + b + e`: `b = depth_bias_ratio`, the
 //!   systematic compression of distances in mediated views (Renner, Velichkovsky & Helmert
 //!   2013: about 74 % of the modelled distance on average, `b` = −0.26), and
-//!   `e ~ N(0, depth_error_ratio)`, a spread from movement to movement. The error shrinks with the distance left, so it costs corrective submovements, not
-//!   accuracy (seed 001: guidance diminishes "problems associated with the spatial awareness
-//!   caused due to lack of direct depth perception").
+//!   `e ~ N(0, depth_error_ratio)`, a spread from movement to movement. The error shrinks
+//!   with the distance left, so it costs corrective submovements, not accuracy (seed 001:
+//!   guidance diminishes "problems associated with the spatial awareness caused due to lack
+//!   of direct depth perception").
 //! - **Corrections** are planned once the seen hand has settled (slower than
 //!   `settle_speed_m_per_s`), so the lag of a moving hand is not mistaken for an error.
 //! - **Grasp decision**: within the grasp tolerances of the target (position, and orientation
