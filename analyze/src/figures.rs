@@ -287,6 +287,7 @@ where
     chart
         .configure_mesh()
         .light_line_style(TRANSPARENT)
+        .y_label_formatter(&|y| tick_label(*y))
         .x_desc("sim time (s)")
         .y_desc("informative torque (N·m)")
         .label_style(font(14))
@@ -514,6 +515,8 @@ where
     chart
         .configure_mesh()
         .light_line_style(TRANSPARENT)
+        .x_label_formatter(&|x| tick_label(*x))
+        .y_label_formatter(&|y| tick_label(*y))
         .x_desc("x, robot base (m)")
         .y_desc("y, robot base (m)")
         .label_style(font(13))
@@ -837,7 +840,7 @@ pub struct EffectSeries {
     pub claimed: ClaimedSize,
 }
 
-/// A parameter axis's tick: at most six decimals, trailing zeros dropped but one kept, and a
+/// A continuous axis's tick: at most six decimals, trailing zeros dropped but one kept, and a
 /// tick that is zero up to rounding written `0.0` (plotters' own labels wrote `-0.0` for a
 /// tick reached by summing negative steps).
 fn tick_label(x: f64) -> String {
@@ -900,6 +903,7 @@ where
             .configure_mesh()
             .light_line_style(TRANSPARENT)
             .x_label_formatter(&|x| tick_label(*x))
+            .y_label_formatter(&|y| tick_label(*y))
             .x_desc(key)
             .y_desc("effect (% reduction)")
             .label_style(font(12))

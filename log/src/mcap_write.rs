@@ -313,7 +313,6 @@ impl Sink {
     }
 }
 
-/// The summary section and footer written, the file flushed: the one way either sink ends.
 /// How an error names a message write: by its channel's topic, or by the channel id when the
 /// channel is unknown (a raw write on an id never added).
 fn message_action(topic: Option<&str>, channel_id: u16) -> String {
@@ -323,6 +322,7 @@ fn message_action(topic: Option<&str>, channel_id: u16) -> String {
     }
 }
 
+/// The summary section and footer written, the file flushed: the one way either sink ends.
 fn finish_writer(mut w: mcap::Writer<CountingFile>) -> mcap::McapResult<Finished> {
     let summary = w.finish()?;
     let mut file = w.into_inner();
